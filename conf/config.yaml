@@ -1,0 +1,34 @@
+# The study's configuration, composed by Hydra. `auvid <stage> key=value` composes it on the fly;
+# `auvid compose` writes it to params.yaml, which dvc.yaml's stages read (`--params params.yaml`).
+# Each stage has its own group; a study profile (conf/study/) swaps in that stage's budget option.
+defaults:
+  - _self_
+  - vehicle: remus100
+  - maneuvers: paper
+  - simulate: default
+  - importer: default
+  - denoise: default
+  - model: dtcn
+  - train: default
+  - tune: default
+  - evaluate: default
+  - plan: default
+  - follow: default
+  - report: default
+  - tracking: local
+  - study: default
+
+study_name: auvid
+seed: 0
+
+# Where every stage reads and writes; relative to the repository root.
+paths:
+  raw: data/raw
+  truth: data/truth
+  denoised: data/denoised
+  models: models
+  route: data/route
+  studies: studies
+  tables: reports/tables
+  figures: reports/figures
+  metrics: reports/metrics

@@ -1,0 +1,2 @@
+# denoise stage settings (see src/auvid/stages/denoise.py)
+{}

@@ -1,0 +1,2 @@
+# evaluate stage settings (see src/auvid/stages/evaluate.py)
+{}

@@ -1,0 +1,2 @@
+# follow stage settings (see src/auvid/stages/follow.py)
+{}

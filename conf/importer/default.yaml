@@ -1,0 +1,2 @@
+# importer stage settings (see src/auvid/stages/importer.py)
+{}

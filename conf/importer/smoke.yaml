@@ -1,0 +1,4 @@
+# smoke profile of the importer stage: the default with smaller/larger budgets
+defaults:
+  - default
+  - _self_

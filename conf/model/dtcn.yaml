@@ -1,0 +1,2 @@
+# DTCN architecture (Table 2) and hyperparameters
+name: dtcn

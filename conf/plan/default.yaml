@@ -1,0 +1,2 @@
+# plan stage settings (see src/auvid/stages/plan.py)
+{}

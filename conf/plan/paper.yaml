@@ -1,0 +1,4 @@
+# paper profile of the plan stage: the default with smaller/larger budgets
+defaults:
+  - default
+  - _self_

@@ -1,0 +1,2 @@
+# report stage settings (see src/auvid/stages/report.py)
+{}

@@ -1,0 +1,2 @@
+# simulate stage settings (see src/auvid/stages/simulate.py)
+{}

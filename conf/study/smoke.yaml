@@ -1,0 +1,14 @@
+# @package _global_
+# The same DAG in under 3 minutes: tiny budgets, run by the integration test.
+defaults:
+  - override /simulate: smoke
+  - override /denoise: smoke
+  - override /train: smoke
+  - override /tune: smoke
+  - override /evaluate: smoke
+  - override /plan: smoke
+  - override /follow: smoke
+  - override /report: smoke
+  - _self_
+study:
+  profile: smoke

@@ -1,0 +1,2 @@
+# train stage settings (see src/auvid/stages/train.py)
+{}

@@ -1,0 +1,2 @@
+# tune stage settings (see src/auvid/stages/tune.py)
+{}

@@ -1,0 +1,2 @@
+# REMUS 100 (filled by the vehicle module)
+name: remus100

@@ -1,0 +1,142 @@
+"""Writing outputs so that a crash never leaves something DVC could mistake for complete.
+
+Every file or folder a stage produces goes through here: written under a temporary name beside
+its destination, then renamed into place in one step.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_json(path: Path, data: Any) -> Path:
+    return atomic_write_text(Path(path), json.dumps(_jsonable(data), indent=2, sort_keys=True) + "\n")
+
+
+def _jsonable(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+def write_csv(path: Path, frame) -> Path:
+    """Write a pandas DataFrame as CSV atomically (floats at full precision)."""
+    return atomic_write_text(Path(path), frame.to_csv(index=False))
+
+
+def save_figure(fig, path: Path, dpi: int = 110) -> Path:
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+@contextlib.contextmanager
+def atomic_dir(path: Path) -> Iterator[Path]:
+    """Yield an empty staging folder; on success it replaces ``path`` whole, on error it vanishes."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+    try:
+        yield staging
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    old = None
+    if path.exists():
+        old = path.with_name(f".{path.name}.old")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(path, old)
+    os.replace(staging, path)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def git_commit(cwd: Path | None = None) -> str:
+    """The current commit (with ``-dirty`` when the work tree differs), or ``unknown`` outside git."""
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=cwd, capture_output=True, text=True, check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return rev + ("-dirty" if dirty else "")
+
+
+def dir_hash(path: Path) -> str:
+    """Content hash of a file or folder, as DVC records it in ``dvc.lock`` when it can be found there.
+
+    Falls back to an md5 over (relative path, file md5) pairs, prefixed ``auvid-md5:`` so that the
+    two are never confused.
+    """
+    import hashlib
+
+    path = Path(path)
+    lock = Path("dvc.lock")
+    if lock.is_file():
+        import yaml
+
+        wanted = os.path.normpath(str(path))
+        for stage in (yaml.safe_load(lock.read_text()) or {}).get("stages", {}).values():
+            for out in stage.get("outs", []) or []:
+                if os.path.normpath(out.get("path", "")) == wanted and out.get("md5"):
+                    if _matches_lock(path, out):
+                        return out["md5"]
+    digest = hashlib.md5()
+    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    for f in files:
+        digest.update(str(f.relative_to(path) if f != path else f.name).encode())
+        digest.update(hashlib.md5(f.read_bytes()).digest())
+    return "auvid-md5:" + digest.hexdigest()
+
+
+def _matches_lock(path: Path, out: dict) -> bool:
+    """A dvc.lock entry describes ``path`` as it is now (same file count and size)."""
+    if not path.exists():
+        return False
+    files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
+    size = sum(f.stat().st_size for f in files)
+    nfiles = out.get("nfiles", 1 if path.is_file() else None)
+    return out.get("size") == size and (nfiles is None or nfiles == len(files))

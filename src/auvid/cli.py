@@ -1,0 +1,115 @@
+"""``auvid <stage> [hydra overrides]`` - one console entry for every stage of the study.
+
+Kept import-light: the stage table below is plain data, and a stage's module (with torch, mlflow,
+dvc behind it) is imported only when that stage runs, so ``auvid --help`` answers at once.
+"""
+
+from __future__ import annotations
+
+import sys
+
+# stage name -> (module under auvid.stages, one-line help)
+STAGES: dict[str, tuple[str, str]] = {
+    "simulate": ("simulate", "simulate the manoeuvring tests -> data/raw (noisy), data/truth (clean)"),
+    "import": ("import_logs", "import your own CSV/Parquet test logs -> data/raw"),
+    "denoise": ("denoise", "wavelet denoising, basis/level sweep (Table 1) -> data/denoised"),
+    "tune": ("tune", "tune the per-DOF DTCN hyperparameters with an Optuna sampler (Table 5); "
+             "`auvid tune worker` joins a running study"),
+    "benchmark-samplers": ("benchmark_samplers", "DBO vs other optimisers on F1-F6 (Figure 9)"),
+    "train": ("train", "train the six per-DOF DTCN models and the baselines -> models/"),
+    "evaluate": ("evaluate", "one-step and free-running accuracy, overshoot angles (Tables 6-7)"),
+    "plan": ("plan", "3D A*/Theta*/Lazy Theta* route planning in a voxel sea model (Tables 8-9)"),
+    "follow": ("follow", "3D LOS + PID path following of the route through currents"),
+    "report": ("report", "write reports/study.md (+ HTML) from the artifacts"),
+    "compose": ("compose", "compose conf/ with overrides into params.yaml (what dvc repro reads)"),
+}
+
+USAGE = """usage: auvid <stage> [--params FILE] [--cfg] [key=value | group=option ...]
+
+Stages:
+{stages}
+
+Options:
+  --params FILE  use an already composed config (params.yaml, as dvc.yaml does) instead of conf/
+  --cfg          print the composed config and exit
+  -h, --help     show this help
+
+Overrides use Hydra syntax, e.g. `auvid denoise denoise.alpha=3` or `auvid simulate study=smoke`.
+"""
+
+
+def usage() -> str:
+    width = max(map(len, STAGES))
+    lines = [f"  {name:<{width}}  {help_}" for name, (_, help_) in STAGES.items()]
+    return USAGE.format(stages="\n".join(lines))
+
+
+def parse(argv: list[str]) -> tuple[str, list[str], str | None, bool, list[str]]:
+    """Split argv into (stage, positional sub-commands, params file, print-cfg, overrides)."""
+    if not argv or argv[0] in {"-h", "--help", "help"}:
+        raise SystemExit(usage() if argv else usage())
+    stage, rest = argv[0], argv[1:]
+    if stage not in STAGES:
+        raise SystemExit(f"auvid: unknown stage {stage!r}\n\n{usage()}")
+    params, print_cfg, overrides, subcommands = None, False, [], []
+    it = iter(rest)
+    for arg in it:
+        if arg in {"-h", "--help"}:
+            raise SystemExit(f"auvid {stage}: {STAGES[stage][1]}\n\n{usage()}")
+        if arg == "--params":
+            params = next(it, None)
+            if params is None:
+                raise SystemExit("auvid: --params needs a file")
+        elif arg.startswith("--params="):
+            params = arg.split("=", 1)[1]
+        elif arg == "--cfg":
+            print_cfg = True
+        elif "=" in arg or arg.startswith(("~", "+")):
+            overrides.append(arg)
+        else:
+            subcommands.append(arg)
+    return stage, subcommands, params, print_cfg, overrides
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        stage, subcommands, params, print_cfg, overrides = parse(argv)
+    except SystemExit as exc:
+        text = str(exc.code)
+        stream = sys.stdout if text.startswith("usage") or text.startswith(f"auvid {argv[0] if argv else ''}:") else sys.stderr
+        print(text, file=stream)
+        return 0 if stream is sys.stdout else 2
+
+    import importlib
+
+    from auvid.config import ConfigError, compose, load_params, to_yaml
+
+    try:
+        cfg = load_params(params, overrides) if params else compose(overrides)
+    except ConfigError as exc:
+        print(f"auvid {stage}: {exc}", file=sys.stderr)
+        return 2
+    if print_cfg:
+        print(to_yaml(cfg))
+        return 0
+    module = importlib.import_module(f"auvid.stages.{STAGES[stage][0]}")
+    try:
+        module.run(cfg, *subcommands)
+    except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as exc:
+        # Expected failures (bad input, impossible config, unreachable store): one clear line.
+        if getattr(exc, "__auvid_user_error__", True) and not _debug():
+            print(f"auvid {stage}: error: {exc}", file=sys.stderr)
+            return 1
+        raise
+    return 0
+
+
+def _debug() -> bool:
+    import os
+
+    return os.environ.get("AUVID_DEBUG", "") not in {"", "0"}
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

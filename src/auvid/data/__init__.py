@@ -1,0 +1,1 @@
+"""Dataset format, reading/writing, validation and import of test logs."""

@@ -1,0 +1,159 @@
+"""The dataset contract shared by every stage.
+
+A dataset is a folder with ``manifest.json`` and one Parquet table per test (``<name>.parquet``).
+Columns, SI units, NED earth frame (z down), body frame (x forward, y starboard, z down), angles in rad:
+
+====================  =======  =====================================================
+column                unit     meaning
+====================  =======  =====================================================
+``t``                 s        time from the start of the test, strictly increasing
+``u v w``             m/s      surge, sway, heave velocity (body)
+``p q r``             rad/s    roll, pitch, yaw rate (body)
+``x y z``             m        north, east, down position (earth)
+``phi theta psi``     rad      roll, pitch, yaw (Euler zyx)
+``delta1 delta2``     rad      vertical rudder (heading), horizontal rudder (depth)
+``n``                 rps      propeller speed (optional)
+====================  =======  =====================================================
+
+The manifest records, per test: name, kind, split (train/validation), rudder and check angles,
+sampling rate, and for the dataset: vehicle, seed, noise settings, the DOFs present, and provenance.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+NU = ("u", "v", "w", "p", "q", "r")  # body velocities, the six identified DOFs
+POSITION = ("x", "y", "z")
+ATTITUDE = ("phi", "theta", "psi")
+ETA = POSITION + ATTITUDE
+RUDDERS = ("delta1", "delta2")
+STATE = NU + ETA  # the 12-vector every plant steps: [u v w p q r x y z phi theta psi]
+COLUMNS = ("t",) + NU + ETA + RUDDERS
+OPTIONAL_COLUMNS = ("n",)
+UNITS = {"t": "s", "u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+         "x": "m", "y": "m", "z": "m", "phi": "rad", "theta": "rad", "psi": "rad",
+         "delta1": "rad", "delta2": "rad", "n": "rps"}
+KINDS = ("hzz", "vzz", "turning", "custom")
+SPLITS = ("train", "validation")
+MANIFEST = "manifest.json"
+SCHEMA_VERSION = 1
+
+
+class DatasetError(ValueError):
+    """A dataset or log that breaks the contract; the message names file, column and row."""
+
+
+@dataclass
+class TestInfo:
+    name: str
+    kind: str  # hzz | vzz | turning | custom
+    split: str  # train | validation
+    rudder_deg: float | None = None  # commanded rudder amplitude (signed for turning tests)
+    check_deg: float | None = None  # heading (hzz) or pitch (vzz) check angle
+    duration_s: float | None = None
+    sample_rate_hz: float | None = None
+    rows: int | None = None
+    source: str | None = None  # file a test was imported from
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    __test__ = False  # not a pytest test class
+
+
+@dataclass
+class Manifest:
+    tests: list[TestInfo]
+    vehicle: str = "unknown"
+    sample_rate_hz: float = 25.0
+    dofs: list[str] = field(default_factory=lambda: list(NU))
+    seed: int | None = None
+    noise: dict[str, Any] = field(default_factory=dict)
+    source: str = "simulate"  # simulate | import | denoise
+    extra: dict[str, Any] = field(default_factory=dict)
+    schema_version: int = SCHEMA_VERSION
+
+    def names(self, split: str | None = None) -> list[str]:
+        return [t.name for t in self.tests if split is None or t.split == split]
+
+    def test(self, name: str) -> TestInfo:
+        for t in self.tests:
+            if t.name == name:
+                return t
+        raise KeyError(f"no test {name!r} in manifest (have {self.names()})")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Manifest:
+        data = dict(data)
+        data["tests"] = [TestInfo(**t) for t in data.get("tests", [])]
+        return cls(**data)
+
+
+def check_table(frame, name: str, dofs: list[str] | None = None) -> None:
+    """Raise ``DatasetError`` unless ``frame`` follows the schema (columns, finite values, time)."""
+    required = [c for c in COLUMNS if c not in NU or dofs is None or c in dofs]
+    missing = [c for c in required if c not in frame.columns]
+    if missing:
+        raise DatasetError(f"{name}: missing column(s) {missing}")
+    for col in required + [c for c in OPTIONAL_COLUMNS if c in frame.columns]:
+        values = frame[col].to_numpy(dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise DatasetError(f"{name}: column {col!r} has NaN/inf at row {int(bad[0])} "
+                               f"({bad.size} rows in all)")
+    dt = np.diff(frame["t"].to_numpy(dtype=float))
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        raise DatasetError(f"{name}: time 't' is not strictly increasing at row {int(bad[0]) + 1}")
+
+
+def write_dataset(folder: Path, manifest: Manifest, tables: dict[str, Any]) -> Path:
+    """Write a whole dataset atomically: the folder appears complete or not at all."""
+    from auvid.artifacts import atomic_dir
+
+    if set(tables) != set(manifest.names()):
+        raise DatasetError(f"tables {sorted(tables)} do not match manifest tests {manifest.names()}")
+    with atomic_dir(Path(folder)) as staging:
+        for name, frame in tables.items():
+            check_table(frame, f"{folder}/{name}", manifest.dofs)
+            frame.to_parquet(staging / f"{name}.parquet", index=False)
+        (staging / MANIFEST).write_text(json.dumps(manifest.to_dict(), indent=2) + "\n")
+    return Path(folder)
+
+
+def read_manifest(folder: Path) -> Manifest:
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        raise DatasetError(f"{folder}: no {MANIFEST} - not a dataset folder (run `auvid simulate` "
+                           "or `auvid import` first)")
+    try:
+        return Manifest.from_dict(json.loads(path.read_text()))
+    except (json.JSONDecodeError, TypeError) as exc:
+        raise DatasetError(f"{path}: malformed manifest: {exc}") from exc
+
+
+def read_dataset(folder: Path, split: str | None = None):
+    """Return ``(manifest, {name: DataFrame})``, optionally only one split."""
+    import pandas as pd
+
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    tables = {}
+    for name in manifest.names(split):
+        path = folder / f"{name}.parquet"
+        if not path.is_file():
+            raise DatasetError(f"{path}: listed in the manifest but missing")
+        tables[name] = pd.read_parquet(path)
+    return manifest, tables
+
+
+def column_array(frame, col: str) -> np.ndarray:
+    """A writable float64 copy of one column (pandas 3 hands out read-only views)."""
+    return frame[col].to_numpy(dtype=float, copy=True)

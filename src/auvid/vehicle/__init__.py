@@ -1,0 +1,1 @@
+"""Fossen 6-DOF vehicle model, parameters, manoeuvres and sensor noise."""
