@@ -26,7 +26,8 @@ tune: {}
 evaluate: {}
 plan: {}
 follow: {}
-report: {}
+report:
+  out_dir: reports
 tracking:
   uri: sqlite:///mlflow.db
 study:

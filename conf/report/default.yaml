@@ -1,2 +1,2 @@
-# report stage settings (see src/auvid/stages/report.py)
-{}
+# report stage settings
+out_dir: reports

@@ -1,0 +1,1 @@
+"""Build the study report (Markdown + HTML) from the artifacts the stages wrote."""
