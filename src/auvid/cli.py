@@ -35,6 +35,8 @@ Options:
   -h, --help     show this help
 
 Overrides use Hydra syntax, e.g. `auvid denoise denoise.alpha=3` or `auvid simulate study=smoke`.
+`auvid launch <stage> [sub] -m ...` runs a stage under Hydra's app runner, for Hydra launchers
+(joblib locally, submitit on SLURM), e.g. several `tune worker`s on one shared study.
 """
 
 
@@ -73,6 +75,10 @@ def parse(argv: list[str]) -> tuple[str, list[str], str | None, bool, list[str]]
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "launch":  # Hydra's own runner, for launchers (joblib, SLURM)
+        from auvid.launch import main as launch_main
+
+        return launch_main(argv[1:])
     try:
         stage, subcommands, params, print_cfg, overrides = parse(argv)
     except SystemExit as exc:
