@@ -14,18 +14,551 @@ paths:
   metrics: reports/metrics
 vehicle:
   name: remus100
+  length_m: 1.33
+  diameter_m: 0.191
+  rho: 1030.0
+  gravity: 9.81
+  mass_kg: 30.48
+  buoyancy_N: null
+  r_g_m:
+  - 0.0
+  - 0.0
+  - 0.0196
+  r_b_m:
+  - 0.0
+  - 0.0
+  - 0.0
+  inertia_kgm2:
+    Ixx: 0.177
+    Iyy: 3.45
+    Izz: 3.45
+  added_mass:
+    Xudot: -0.93
+    Yvdot: -35.5
+    Yrdot: 1.93
+    Zwdot: -35.5
+    Zqdot: -1.93
+    Kpdot: -0.0704
+    Mwdot: -1.93
+    Mqdot: -4.88
+    Nvdot: 1.93
+    Nrdot: -4.88
+  quadratic_drag:
+    Xuu: -1.62
+    Yvv: -1310.0
+    Yrr: 0.632
+    Zww: -1310.0
+    Zqq: -0.632
+    Kpp: -0.13
+    Mww: 3.18
+    Mqq: -188.0
+    Nvv: -3.18
+    Nrr: -94.0
+  speed_coupled:
+    Yuv: -28.6
+    Yur: 5.22
+    Zuw: -28.6
+    Zuq: -5.22
+    Muw: -6.2
+    Muq: -4.49
+    Nuv: -2.98
+    Nur: -4.49
+  fins:
+    Yuudr: 9.64
+    Nuudr: -6.15
+    Zuuds: -9.64
+    Muuds: -6.15
+    Xuudrdr: -9.64
+    Xuudsds: -9.64
+  actuators:
+    max_deg: 30.0
+    rate_limit_deg_s: null
+    full_scale_rate_deg_s: 7.11
+  propeller:
+    diameter_m: 0.14
+    thrust_deduction: 0.1
+    wake_fraction: 0.056
+    KT0: 0.4566
+    KTmax: 0.1798
+    KQ0: 0.07
+    KQmax: 0.0312
+    Jmax: 0.6632
+    roll_torque: true
+  cruise_speed_mps: 1.5
 maneuvers:
-  tests: []
-simulate: {}
-importer: {}
-denoise: {}
+  full_scale:
+    length_m: 70.2
+    speed_kn: 10.0
+  time_scaling: body_lengths
+  sample_rate_hz: 25
+  tests:
+  - name: hzz_m10_m10
+    kind: hzz
+    split: train
+    rudder_deg: -10
+    check_deg: 10
+    duration_full_s: 178
+  - name: hzz_20_20
+    kind: hzz
+    split: train
+    rudder_deg: 20
+    check_deg: 20
+    duration_full_s: 229
+  - name: vzz_10_5
+    kind: vzz
+    split: train
+    rudder_deg: 10
+    check_deg: 5
+    duration_full_s: 161
+  - name: vzz_20_10
+    kind: vzz
+    split: train
+    rudder_deg: 20
+    check_deg: 10
+    duration_full_s: 197
+  - name: turn_m5
+    kind: turning
+    split: train
+    rudder_deg: -5
+    duration_full_s: 68
+  - name: turn_5
+    kind: turning
+    split: train
+    rudder_deg: 5
+    duration_full_s: 104
+  - name: turn_m10
+    kind: turning
+    split: train
+    rudder_deg: -10
+    duration_full_s: 62
+  - name: turn_10
+    kind: turning
+    split: train
+    rudder_deg: 10
+    duration_full_s: 72
+  - name: turn_m15
+    kind: turning
+    split: train
+    rudder_deg: -15
+    duration_full_s: 120
+  - name: turn_15
+    kind: turning
+    split: train
+    rudder_deg: 15
+    duration_full_s: 241
+  - name: turn_m20
+    kind: turning
+    split: train
+    rudder_deg: -20
+    duration_full_s: 148
+  - name: hzz_10_10
+    kind: hzz
+    split: validation
+    rudder_deg: 10
+    check_deg: 10
+    duration_full_s: 178
+  - name: vzz_10_10
+    kind: vzz
+    split: validation
+    rudder_deg: 10
+    check_deg: 10
+    duration_full_s: 197
+  - name: turn_20
+    kind: turning
+    split: validation
+    rudder_deg: 20
+    duration_full_s: 148
+simulate:
+  max_step_s: 0.02
+  approach_s: 1.0
+  initial_depth_m: 10.0
+  settle_s: 30.0
+  min_reversals: 4
+  min_heading_change_deg: 360
+  max_duration_s: 300.0
+  noise:
+    enabled: true
+    colored_tau_s: 2.0
+    white_std:
+      u: 0.02
+      v: 0.01
+      w: 0.01
+      p: 0.002
+      q: 0.001
+      r: 0.001
+      x: 0.02
+      'y': 0.02
+      z: 0.01
+      phi: 0.001
+      theta: 0.001
+      psi: 0.001
+    colored_std:
+      u: 0.01
+      v: 0.006
+      w: 0.006
+      p: 0.0005
+      q: 0.0003
+      r: 0.0003
+  figures: true
+  csv_export: false
+  metrics_file: maneuvers.json
+importer:
+  input_dir: data/logs
+  output_dir: data/imported
+  pattern: '*'
+  vehicle: imported
+  columns: {}
+  units: {}
+  fill: {}
+  sample_rate_hz: null
+  irregular: resample
+  irregular_tolerance: 0.05
+  min_rows: 100
+  default_split: train
+  tests: {}
+  figures: true
+denoise:
+  channels:
+  - u
+  - v
+  - w
+  bases:
+  - haar
+  - db3
+  - bior2.4
+  - coif3
+  - sym2
+  - dmey
+  - rbio2.4
+  levels:
+  - 1
+  - 2
+  - 3
+  - 4
+  - 5
+  - 6
+  - 7
+  - 8
+  - 9
+  - 10
+  mode: symmetric
+  threshold: improved
+  alpha: 2.0
+  gamma: 0.5
+  level_dependent: false
+  selection: sure
+  fixed:
+    basis: dmey
+    level: 10
+  probes: 2
+  split: train
+  compare_thresholds:
+  - hard
+  - soft
+  - improved
+  figure_test: null
+  figure_channel: u
+  figures: true
 model:
   name: dtcn
-train: {}
-tune: {}
-evaluate: {}
-plan: {}
-follow: {}
+  inputs:
+  - u
+  - v
+  - w
+  - p
+  - q
+  - r
+  - phi
+  - theta
+  - delta1
+  - delta2
+  target: increment
+  window: 10
+  kernel_size: 5
+  filters: 64
+  conv_layers: 2
+  blocks: 2
+  dropout: 0.1
+  epochs: 500
+  optimizer: adam
+  lr: 0.001
+  weight_decay: 0.0001
+  neurons: 32
+  keys: 16
+train:
+  dofs:
+  - u
+  - v
+  - w
+  - p
+  - q
+  - r
+  max_epochs: 25
+  patience: 5
+  batch_size: 128
+  early_stopping_fraction: 0.15
+  envelope_margin: 0.25
+  num_threads: 1
+  tuned: data/tuned/hyperparameters.json
+  baselines:
+  - persistence
+  - arx
+  - svr
+  - rf
+  - mechanistic
+  svr:
+    max_samples: 2000
+    C: 3.0
+    epsilon: 0.01
+    history: 3
+  rf:
+    n_estimators: 60
+    max_depth: 14
+    min_samples_leaf: 2
+  arx:
+    alpha: 0.001
+  mechanistic:
+    alpha: 1.0e-06
+  registry:
+    register: true
+    alias: champion
+tune:
+  dofs:
+  - u
+  - v
+  - w
+  - p
+  - q
+  - r
+  samplers:
+  - dbo
+  - tpe
+  - cmaes
+  - random
+  sampler: dbo
+  only_dof: null
+  only_sampler: null
+  n_trials: 8
+  population: 4
+  max_epochs: 3
+  n_jobs: 1
+  seed: 0
+  storage: null
+  heartbeat_s: 60
+  prune: true
+  space:
+    lr:
+      low: 0.0001
+      high: 0.01
+      log: true
+    weight_decay:
+      low: 0.0001
+      high: 0.001
+      log: true
+    neurons:
+      low: 10
+      high: 100
+      int: true
+    keys:
+      low: 2
+      high: 50
+      int: true
+  benchmark:
+    functions:
+    - F1
+    - F2
+    - F3
+    - F4
+    - F5
+    - F6
+    - F9
+    dims:
+    - 4
+    shifted:
+    - false
+    - true
+    seeds: 20
+    seed0: 0
+    budget: 120
+    population: 30
+    optimisers:
+    - dbo
+    - pso
+    - woa
+    - gwo
+    - ssa
+    - hho
+    - rime
+    - bwo
+    - de
+    - random
+    - tpe
+    - cmaes
+    - gp
+    - dbo-sampler
+    reduced:
+      gp:
+        budget: 40
+        functions:
+        - F1
+        - F5
+        - F9
+    n_jobs: 2
+evaluate:
+  methods:
+  - dbo-dtcn
+  - dtcn
+  - persistence
+  - arx
+  - svr
+  - rf
+  - mechanistic
+  reference: denoised
+  modes:
+  - one-step
+  - free-running
+  figures: true
+  improvement_pairs:
+  - - dbo-dtcn
+    - dtcn
+  - - dbo-dtcn
+    - rf
+  - - dbo-dtcn
+    - svr
+  - - dtcn
+    - rf
+  - - dtcn
+    - svr
+  - - dtcn
+    - persistence
+  - - dtcn
+    - mechanistic
+plan:
+  source: synthetic
+  enc_path: null
+  bathymetry_path: null
+  crs: null
+  planners:
+  - astar
+  - theta
+  - lazy_theta
+  route_planner: lazy_theta
+  corner_cutting: false
+  units: null
+  start: null
+  goal: null
+  margins:
+    min_depth: 4.0
+    clearance: 3.0
+    inflation: 1.0
+  synthetic:
+    shape:
+    - 100
+    - 100
+    - 32
+    resolution:
+    - 5.0
+    - 5.0
+    - 2.0
+    shelf_depth: 12.0
+    trench_depth: 58.0
+    trench_width: 70.0
+    pinnacles: 9
+    island: true
+    units: grid
+    start:
+    - 15
+    - 78
+    - 3
+    goal:
+    - 85
+    - 48
+    - 15
+  enc:
+    resolution:
+    - 50.0
+    - 50.0
+    - 5.0
+    bbox: null
+    depth_max: null
+    tss: nogo
+    units: lonlat
+    start:
+    - -122.4382
+    - 47.3193
+    - 20.0
+    goal:
+    - -122.4249
+    - 47.2914
+    - 12.0
+  bathymetry:
+    resolution:
+    - 2000.0
+    - 2000.0
+    - 50.0
+    bbox: null
+    depth_max: null
+    units: lonlat
+    start: null
+    goal: null
+  figures: true
+  figures_3d: true
+follow:
+  plants:
+  - learned
+  - physics
+  require_learned: false
+  learned_method: dbo-dtcn
+  guidance:
+  - los
+  - ilos
+  currents:
+    speeds_kn:
+    - 0.0
+    - 0.1
+    - 0.2
+    - 0.3
+    - 0.4
+    - 0.5
+    direction_deg: 135.0
+    convention: from
+  los:
+    mode: lookahead
+    lookahead_m: 10.0
+    lookahead_vertical_m: null
+    radius_m: 12.0
+    acceptance_radius_m: 5.0
+    kappa: 1.0
+    reset_integral_on_switch: true
+    max_pitch_deg: 30.0
+  autopilot:
+    heading:
+      kp: 1.0
+      ki: 0.0
+      kd: 1.5
+    pitch:
+      kp: 2.0
+      ki: 0.5
+      kd: 1.5
+    anti_windup: clamp
+    tracking_time_s: null
+    signs: auto
+    max_deg: null
+    rate_limit_deg_s: null
+  initial:
+    velocity_ratio: null
+    heading_deg: null
+  max_step_s: 0.04
+  propeller_rps: null
+  time_limit_s: null
+  time_limit_factor: 2.0
+  feasibility: flag
+  turning_radius_m: null
+  depth_limits_m:
+  - 0.5
+  - 100.0
+  save_every: 5
+  output_dir: reports/following
 report:
   out_dir: reports
 tracking:

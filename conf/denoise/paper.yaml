@@ -1,4 +1,5 @@
-# paper profile of the denoise stage: the default with smaller/larger budgets
+# paper profile of the denoise stage: the paper's bases and levels (the default), more probes
 defaults:
   - default
   - _self_
+probes: 4

@@ -1,2 +1,13 @@
 # evaluate stage settings (see src/auvid/stages/evaluate.py)
-{}
+methods: [dbo-dtcn, dtcn, persistence, arx, svr, rf, mechanistic]
+reference: denoised        # score against: denoised (the training data's kind) | truth
+modes: [one-step, free-running]
+figures: true
+improvement_pairs:         # "a over b" improvement rates (Table 6 bottom); missing methods skipped
+  - [dbo-dtcn, dtcn]
+  - [dbo-dtcn, rf]
+  - [dbo-dtcn, svr]
+  - [dtcn, rf]
+  - [dtcn, svr]
+  - [dtcn, persistence]
+  - [dtcn, mechanistic]

@@ -2,3 +2,4 @@
 defaults:
   - default
   - _self_
+figures: false

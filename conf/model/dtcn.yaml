@@ -1,2 +1,22 @@
-# DTCN architecture (Table 2) and hyperparameters
+# DTCN architecture (Mei et al. 2024, Table 2) and its four hyperparameters (Table 5 tunes them).
 name: dtcn
+# Inputs of every DOF's model, per time step of the window. Table 2 says 9 dimensions, the text
+# names 6 states + 2 rudders; we add roll and pitch angles, on which the restoring forces g(eta)
+# depend (10 inputs). `benchmarks/train.py inputs` measures the effect of dropping them.
+inputs: [u, v, w, p, q, r, phi, theta, delta1, delta2]
+# increment: learn nu_{k+1} - nu_k (default; see `benchmarks/train.py target`); next: nu_{k+1}
+target: increment
+# Window length in samples (25 Hz); chosen by `benchmarks/train.py window`.
+window: 10
+kernel_size: 5
+filters: 64
+conv_layers: 2   # 1D convolution layers per residual block
+blocks: 2        # residual blocks n = 1, 2 with dilation 2^(n-1)
+dropout: 0.1
+epochs: 500      # Table 2; train.max_epochs caps it per profile
+optimizer: adam
+# Untuned defaults (Parameters 1-4), inside the paper's search box
+lr: 1.0e-3
+weight_decay: 1.0e-4
+neurons: 32
+keys: 16

@@ -2,3 +2,10 @@
 defaults:
   - default
   - _self_
+max_epochs: 500
+patience: 30
+svr:
+  max_samples: 6000
+rf:
+  n_estimators: 200
+  max_depth: null

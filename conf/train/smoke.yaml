@@ -2,3 +2,11 @@
 defaults:
   - default
   - _self_
+max_epochs: 2
+patience: 1
+batch_size: 256
+svr:
+  max_samples: 300
+rf:
+  n_estimators: 8
+  max_depth: 8

@@ -1,2 +1,32 @@
-# tune stage settings (see src/auvid/stages/tune.py)
-{}
+# tune stage settings (see src/auvid/stages/tune.py); `benchmark` is the benchmark-samplers stage.
+dofs: [u, v, w, p, q, r]
+samplers: [dbo, tpe, cmaes, random]   # the HPO comparison: every sampler on every DOF, same budget
+sampler: dbo                          # the sampler whose best values feed `auvid train`
+only_dof: null                        # run one study only (a dvc matrix entry): e.g. u
+only_sampler: null                    # ... and e.g. dbo
+n_trials: 8                           # budget per (sampler, dof) study: COMPLETE + PRUNED + FAIL
+population: 4                         # DBO population (paper: 4); generations = n_trials / population - 1
+max_epochs: 3                         # epochs per trial (null: the train config's)
+n_jobs: 1                             # parallel trials in one process (one torch thread each)
+seed: ${seed}
+storage: null                         # null: sqlite:///<paths.studies>/tune.db; or an RDB URL, or journal:<file>
+heartbeat_s: 60                       # a RUNNING trial silent this long is failed (killed worker)
+prune: true                           # Lightning's Optuna pruning callback (median pruner)
+space:                                # the paper's search space (Section 5.1)
+  lr: {low: 1.0e-4, high: 1.0e-2, log: true}
+  weight_decay: {low: 1.0e-4, high: 1.0e-3, log: true}
+  neurons: {low: 10, high: 100, int: true}
+  keys: {low: 2, high: 50, int: true}
+
+benchmark:
+  functions: [F1, F2, F3, F4, F5, F6, F9]
+  dims: [4]
+  shifted: [false, true]
+  seeds: 20                           # the same seed list (seed0 .. seed0+seeds-1) for every optimiser
+  seed0: 0
+  budget: 120                         # function evaluations per run, equal for all but `reduced`
+  population: 30                      # swarm population (capped at budget/4)
+  optimisers: [dbo, pso, woa, gwo, ssa, hho, rime, bwo, de, random, tpe, cmaes, gp, dbo-sampler]
+  reduced:                            # Optuna's GP sampler costs ~0.1 s per trial: smaller budget
+    gp: {budget: 40, functions: [F1, F5, F9]}
+  n_jobs: 2

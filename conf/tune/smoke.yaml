@@ -2,3 +2,15 @@
 defaults:
   - default
   - _self_
+dofs: [u, r]
+samplers: [dbo, random]
+n_trials: 4
+max_epochs: 1
+benchmark:
+  functions: [F1, F9]
+  shifted: [false, true]
+  seeds: 3
+  budget: 40
+  optimisers: [dbo, pso, woa, ssa, rime, bwo, random, tpe, dbo-sampler]
+  reduced: {}
+  n_jobs: 1

@@ -1,0 +1,1 @@
+"""Accuracy of the identified models: metrics, one-step and free-running prediction, overshoots."""

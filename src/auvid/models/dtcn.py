@@ -1,0 +1,220 @@
+"""The DTCN of Mei et al. (2024), Sec. 3.2-3.5 and Table 2, as plain ``torch.nn`` modules.
+
+BiTCN (causal dilated residual blocks, Bai et al. 2018, run on the window and on its time
+reversal) -> BiGRU (hidden = ``neurons``, Eq. 10-13) -> single-head self-attention with key size
+``keys`` (Eq. 14, without the 2D relative-position terms R_h, R_w, which have no meaning for a 1D
+sequence) -> linear head on the last time step. One such model per DOF (multi-input single-output).
+
+``StackedDTCN`` runs several trained DTCNs (one per DOF, possibly of different sizes) as one module:
+grouped convolutions, one GRU with block-diagonal weights and padded batched attention. It gives the
+same numbers as running the models one by one, with about a sixth of the operator calls, which is
+what makes an ensemble step fast enough for free-running simulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+
+@dataclass
+class DTCNConfig:
+    """Table 2 settings plus the four tuned hyperparameters' architectural two."""
+
+    n_inputs: int
+    window: int
+    kernel_size: int = 5
+    filters: int = 64
+    conv_layers: int = 2
+    blocks: int = 2  # dilation of block n is 2^(n-1): 1, 2
+    dropout: float = 0.1
+    neurons: int = 32  # GRU hidden size (Parameter 3)
+    keys: int = 16  # self-attention key size (Parameter 4)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class CausalConv1d(nn.Conv1d):
+    """Conv1d that sees only the present and the past: left zero padding (k-1)*d."""
+
+    def __init__(self, c_in: int, c_out: int, kernel_size: int, dilation: int, groups: int = 1):
+        super().__init__(c_in, c_out, kernel_size, dilation=dilation, groups=groups)
+        self.left_pad = (kernel_size - 1) * dilation
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return super().forward(nn.functional.pad(x, (self.left_pad, 0)))
+
+
+class ResidualBlock(nn.Module):
+    """TCN residual block: ``conv_layers`` x (causal dilated conv, ReLU, dropout) + skip link."""
+
+    def __init__(self, c_in: int, c_out: int, kernel_size: int, dilation: int, conv_layers: int,
+                 dropout: float, groups: int = 1):
+        super().__init__()
+        layers = []
+        for i in range(conv_layers):
+            layers += [CausalConv1d(c_in if i == 0 else c_out, c_out, kernel_size, dilation, groups),
+                       nn.ReLU(), nn.Dropout(dropout)]
+        self.net = nn.Sequential(*layers)
+        # 1x1 conv on the skip path when the channel count changes
+        self.skip = nn.Conv1d(c_in, c_out, 1, groups=groups) if c_in != c_out else nn.Identity()
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.relu(self.net(x) + self.skip(x))
+
+
+class TCN(nn.Module):
+    """Stack of residual blocks with dilations 1, 2, 4, ... (Table 2: 2^(n-1))."""
+
+    def __init__(self, c_in: int, cfg: DTCNConfig, groups: int = 1):
+        super().__init__()
+        g = groups
+        self.blocks = nn.Sequential(*[
+            ResidualBlock((c_in if n == 0 else cfg.filters) * g, cfg.filters * g, cfg.kernel_size,
+                          2 ** n, cfg.conv_layers, cfg.dropout, groups=g)
+            for n in range(cfg.blocks)])
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, L) -> (B, filters, L)
+        return self.blocks(x)
+
+
+class BiTCN(nn.Module):
+    """A TCN on the sequence and another on its time reversal, re-aligned and concatenated."""
+
+    def __init__(self, cfg: DTCNConfig):
+        super().__init__()
+        self.forward_tcn = TCN(cfg.n_inputs, cfg)
+        self.backward_tcn = TCN(cfg.n_inputs, cfg)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, L, F) -> (B, L, 2*filters)
+        xc = x.transpose(1, 2)
+        fwd = self.forward_tcn(xc)
+        bwd = self.backward_tcn(xc.flip(-1)).flip(-1)
+        return torch.cat([fwd, bwd], dim=1).transpose(1, 2)
+
+
+class SelfAttention(nn.Module):
+    """Single-head scaled dot-product self-attention (Eq. 14) with a residual link."""
+
+    def __init__(self, d_model: int, keys: int):
+        super().__init__()
+        self.keys = keys
+        self.query = nn.Linear(d_model, keys)
+        self.key = nn.Linear(d_model, keys)
+        self.value = nn.Linear(d_model, keys)
+        self.out = nn.Linear(keys, d_model)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:  # (B, L, d) -> (B, L, d)
+        scores = self.query(h) @ self.key(h).transpose(1, 2) / self.keys ** 0.5
+        return h + self.out(torch.softmax(scores, dim=-1) @ self.value(h))
+
+
+class DTCN(nn.Module):
+    """One DOF's model: (B, W, F) scaled window -> (B,) scaled target."""
+
+    def __init__(self, cfg: DTCNConfig):
+        super().__init__()
+        self.cfg = cfg
+        self.bitcn = BiTCN(cfg)
+        self.bigru = nn.GRU(2 * cfg.filters, cfg.neurons, batch_first=True, bidirectional=True)
+        self.attention = SelfAttention(2 * cfg.neurons, cfg.keys)
+        self.head = nn.Linear(2 * cfg.neurons, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h, _ = self.bigru(self.bitcn(x))
+        z = self.attention(h)
+        return self.head(z[:, -1]).squeeze(-1)
+
+
+class StackedDTCN(nn.Module):
+    """Several trained DTCNs (same inputs, window and Table 2 settings) as one module.
+
+    (B, W, F) -> (B, M): column m is model m's output. Exact up to float rounding.
+    """
+
+    def __init__(self, models: list[DTCN]):
+        super().__init__()
+        cfgs = [m.cfg for m in models]
+        base = cfgs[0]
+        for c in cfgs[1:]:
+            if (c.n_inputs, c.window, c.kernel_size, c.filters, c.conv_layers, c.blocks) != (
+                    base.n_inputs, base.window, base.kernel_size, base.filters, base.conv_layers,
+                    base.blocks):
+                raise ValueError("StackedDTCN: models differ in inputs/window/Table 2 settings")
+        M, F, nf = len(models), base.filters, base.n_inputs
+        self.M, self.filters = M, F
+        # groups 0..M-1: forward TCNs, M..2M-1: backward TCNs
+        self.tcn = TCN(nf, base, groups=2 * M)
+        tcns = [m.bitcn.forward_tcn for m in models] + [m.bitcn.backward_tcn for m in models]
+        with torch.no_grad():
+            for name, p in self.tcn.named_parameters():
+                p.copy_(torch.cat([dict(t.named_parameters())[name] for t in tcns], dim=0))
+        hs = [c.neurons for c in cfgs]
+        offs = [sum(hs[:i]) for i in range(M)]
+        H = sum(hs)
+        self.gru = nn.GRU(2 * F * M, H, batch_first=True, bidirectional=True)
+        with torch.no_grad():
+            for p in self.gru.parameters():
+                p.zero_()
+            for m, (model, h, o) in enumerate(zip(models, hs, offs, strict=True)):
+                for sfx in ("", "_reverse"):
+                    w_ih = getattr(model.bigru, f"weight_ih_l0{sfx}")
+                    w_hh = getattr(model.bigru, f"weight_hh_l0{sfx}")
+                    b_ih = getattr(model.bigru, f"bias_ih_l0{sfx}")
+                    b_hh = getattr(model.bigru, f"bias_hh_l0{sfx}")
+                    for g in range(3):  # gates r, z, n
+                        rows = slice(g * H + o, g * H + o + h)
+                        src = slice(g * h, (g + 1) * h)
+                        getattr(self.gru, f"weight_ih_l0{sfx}")[rows, m * 2 * F:(m + 1) * 2 * F] = \
+                            w_ih[src]
+                        getattr(self.gru, f"weight_hh_l0{sfx}")[rows, o:o + h] = w_hh[src]
+                        getattr(self.gru, f"bias_ih_l0{sfx}")[rows] = b_ih[src]
+                        getattr(self.gru, f"bias_hh_l0{sfx}")[rows] = b_hh[src]
+        # gather each model's [forward h, backward h] into a zero-padded (M, 2*Hmax) layout
+        hmax, kmax = max(hs), max(c.keys for c in cfgs)
+        index = torch.full((M, 2 * hmax), 2 * H, dtype=torch.long)  # 2H -> an appended zero column
+        for m, (h, o) in enumerate(zip(hs, offs, strict=True)):
+            index[m, :h] = torch.arange(o, o + h)
+            index[m, h:2 * h] = torch.arange(H + o, H + o + h)
+        self.register_buffer("gather_index", index)
+        d = 2 * hmax
+        wq, bq, wk, bk, wv, bv = (torch.zeros(M, d, kmax), torch.zeros(M, kmax),
+                                  torch.zeros(M, d, kmax), torch.zeros(M, kmax),
+                                  torch.zeros(M, d, kmax), torch.zeros(M, kmax))
+        wo, bo = torch.zeros(M, kmax, d), torch.zeros(M, d)
+        wh, bh = torch.zeros(M, d), torch.zeros(M)
+        with torch.no_grad():
+            for m, model in enumerate(models):
+                att, k, dm = model.attention, model.cfg.keys, 2 * model.cfg.neurons
+                scale = 1.0 / k ** 0.5  # folded into the query so padded keys change nothing
+                wq[m, :dm, :k], bq[m, :k] = att.query.weight.T * scale, att.query.bias * scale
+                wk[m, :dm, :k], bk[m, :k] = att.key.weight.T, att.key.bias
+                wv[m, :dm, :k], bv[m, :k] = att.value.weight.T, att.value.bias
+                wo[m, :k, :dm], bo[m, :dm] = att.out.weight.T, att.out.bias
+                wh[m, :dm], bh[m] = model.head.weight[0], model.head.bias[0]
+        for name, t in dict(wq=wq, bq=bq, wk=wk, bk=bk, wv=wv, bv=bv, wo=wo, bo=bo, wh=wh,
+                            bh=bh).items():
+            self.register_buffer(name, t)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        B, L, _ = x.shape
+        M, F = self.M, self.filters
+        xc = x.transpose(1, 2)
+        y = self.tcn(torch.cat([xc] * M + [xc.flip(-1)] * M, dim=1))  # (B, 2M*F, L)
+        fwd = y[:, :M * F].reshape(B, M, F, L)
+        bwd = y[:, M * F:].reshape(B, M, F, L).flip(-1)
+        seq = torch.cat([fwd, bwd], dim=2).reshape(B, M * 2 * F, L).transpose(1, 2)
+        h, _ = self.gru(seq)  # (B, L, 2H)
+        h = torch.cat([h, h.new_zeros(B, L, 1)], dim=-1)
+        hp = h[:, :, self.gather_index].permute(0, 2, 1, 3)  # (B, M, L, 2Hmax)
+        last = hp[:, :, -1]  # only the last query matters for the head
+        q = torch.einsum("bmd,mdk->bmk", last, self.wq) + self.bq
+        k = torch.einsum("bmld,mdk->bmlk", hp, self.wk) + self.bk[:, None]
+        v = torch.einsum("bmld,mdk->bmlk", hp, self.wv) + self.bv[:, None]
+        att = torch.softmax(torch.einsum("bmk,bmlk->bml", q, k), dim=-1)
+        z = last + torch.einsum("bmk,mkd->bmd", torch.einsum("bml,bmlk->bmk", att, v), self.wo) \
+            + self.bo
+        return torch.einsum("bmd,md->bm", z, self.wh) + self.bh

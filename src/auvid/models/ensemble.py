@@ -1,0 +1,207 @@
+"""The identified model as a simulator: six one-step models + the kinematics = a ``Plant``.
+
+``models/`` layout (written by ``auvid train``, read without MLflow)::
+
+    models/manifest.json            inputs, window, target, dt, dofs, scaling, envelope, methods
+    models/<dtcn|dbo-dtcn>/<dof>/weights.pt + model.json
+    models/<arx|svr|rf>/<dof>.joblib
+    models/mechanistic/coefficients.json
+
+``load_ensemble(models_dir, method)`` gives an ``EnsemblePlant``: it keeps its own window of past
+inputs, predicts the next body velocities nu_{k+1} with the chosen method and integrates attitude
+and position with the kinematics (trapezoidal rule on eta_dot = J(eta) nu + [V_c; 0]). Batched:
+``reset`` and ``step`` accept ``(12,)``/``(2,)`` or ``(B, 12)``/``(B, 2)``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from auvid.data.schema import RUDDERS, STATE
+from auvid.models.features import Envelope, Scaler
+from auvid.vehicle.plant import PlantDiverged
+
+MANIFEST = "manifest.json"
+DTCN_METHODS = ("dtcn", "dbo-dtcn")
+WINDOW_METHODS = ("arx", "svr", "rf")
+METHODS = DTCN_METHODS + WINDOW_METHODS + ("mechanistic", "persistence")
+
+
+def read_manifest(models_dir: Path) -> dict:
+    path = Path(models_dir) / MANIFEST
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: no trained models in {models_dir} "
+                                "(run `auvid train` first)")
+    return json.loads(path.read_text())
+
+
+def load_dtcn(folder: Path):
+    import torch
+
+    from auvid.models.dtcn import DTCN, DTCNConfig
+
+    info_path, weights = Path(folder) / "model.json", Path(folder) / "weights.pt"
+    for p in (info_path, weights):
+        if not p.is_file():
+            raise FileNotFoundError(f"{p} not found: incomplete model folder (re-run `auvid train`)")
+    info = json.loads(info_path.read_text())
+    model = DTCN(DTCNConfig(**info["config"]))
+    model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
+    return model.eval(), info
+
+
+def load_predictor(models_dir: Path, method: str):
+    """The one-step predictor of ``method`` (see ``auvid.models.baselines``) and the manifest."""
+    from auvid.models import baselines
+
+    models_dir = Path(models_dir)
+    meta = read_manifest(models_dir)
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
+    if method not in meta["methods"]:
+        hint = (" (DBO-DTCN needs tuned hyperparameters: run `auvid tune` then `auvid train`)"
+                if method == "dbo-dtcn" else "")
+        raise FileNotFoundError(f"{models_dir / method}: method {method!r} was not trained "
+                                f"(trained: {sorted(meta['methods'])}){hint}")
+    dofs, target = meta["dofs"], meta["target"]
+    scaler = Scaler.from_dict(meta["scaler"])
+    if method == "persistence":
+        return baselines.Persistence(dofs), meta
+    if method in DTCN_METHODS:
+        models = [load_dtcn(models_dir / method / d)[0] for d in dofs]
+        return baselines.DTCNPredictor(method, models, dofs, scaler, target), meta
+    if method in WINDOW_METHODS:
+        import joblib
+
+        regs = {}
+        for d in dofs:
+            path = models_dir / method / f"{d}.joblib"
+            if not path.is_file():
+                raise FileNotFoundError(f"{path} not found (re-run `auvid train`)")
+            regs[d] = joblib.load(path)
+        return baselines.WindowRegressor(method, regs, dofs, scaler, target,
+                                         meta["methods"][method].get("history", 1)), meta
+    path = models_dir / "mechanistic" / "coefficients.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found (re-run `auvid train`)")
+    return baselines.load_mechanistic(path), meta
+
+
+class EnsemblePlant:
+    """A ``Plant`` made of one-step models: reset(state12, rudders), step(rudders) -> state12."""
+
+    def __init__(self, predictor, inputs: list[str], window: int, dt: float, envelope: Envelope,
+                 dofs: list[str], method: str = "model"):
+        missing = [d for d in STATE[:6] if d not in dofs]
+        if missing:
+            raise ValueError(f"EnsemblePlant needs models of all six DOFs; {missing} are missing")
+        self.predictor, self.inputs, self.window, self.dt = predictor, list(inputs), int(window), dt
+        self.envelope, self.dofs, self.method = envelope, list(dofs), method
+        self.current_ned = np.zeros(3)
+        self._cols = []  # (source, index) of each input: 0 = state, 1 = rudders
+        for c in self.inputs:
+            self._cols.append((0, STATE.index(c)) if c in STATE else (1, RUDDERS.index(c)))
+        self._rudder_cols = [i for i, (src, _) in enumerate(self._cols) if src == 1]
+        self._check_cols = [i for i, (src, _) in enumerate(self._cols) if src == 0]
+        self._nu_order = [self.dofs.index(d) for d in STATE[:6]]
+        lo = dict(zip(envelope.names, np.asarray(envelope.lo_data), strict=False))
+        hi = dict(zip(envelope.names, np.asarray(envelope.hi_data), strict=False))
+        # Rudders beyond the trained range are saturated there, never extrapolated.
+        self.rudder_low = np.array([lo.get(r, -np.inf) for r in RUDDERS])
+        self.rudder_high = np.array([hi.get(r, np.inf) for r in RUDDERS])
+        self._state = None
+        self._past = None
+        self.steps = 0
+
+    def features(self, state: np.ndarray, rudders: np.ndarray) -> np.ndarray:
+        out = np.empty((state.shape[0], len(self._cols)))
+        for i, (src, j) in enumerate(self._cols):
+            out[:, i] = state[:, j] if src == 0 else rudders[:, j]
+        return out
+
+    def reset(self, state: np.ndarray, rudders: np.ndarray | None = None,
+              history: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Start from ``state``; the window's past is ``history`` = (states (B, W-1, 12), rudders
+        (B, W-1, 2)) when given, else the initial state and rudders held (a steady start)."""
+        state = np.asarray(state, dtype=float)
+        self._single = state.ndim == 1
+        state = np.atleast_2d(state).copy()
+        if state.shape[1] != 12:
+            raise ValueError(f"reset: state must have 12 entries {list(STATE)}, got {state.shape}")
+        B = state.shape[0]
+        rudders = np.zeros((B, 2)) if rudders is None else \
+            np.broadcast_to(np.atleast_2d(np.asarray(rudders, dtype=float)), (B, 2)).copy()
+        if history is None:
+            f0 = self.features(state, self._clip(rudders))
+            self._past = np.repeat(f0[:, None], self.window - 1, axis=1)
+        else:
+            hs, hr = (np.asarray(a, dtype=float) for a in history)
+            hs, hr = hs.reshape(B, -1, 12), hr.reshape(B, -1, 2)
+            if hs.shape[1] != self.window - 1:
+                raise ValueError(f"reset: history must hold window-1 = {self.window - 1} samples")
+            self._past = np.stack([self.features(hs[:, t], hr[:, t])
+                                   for t in range(self.window - 1)], axis=1) \
+                if self.window > 1 else np.zeros((B, 0, len(self._cols)))
+        self._state = state
+        self.steps = 0
+        self._check(state, rudders)
+
+    def _clip(self, rudders: np.ndarray) -> np.ndarray:
+        return np.clip(rudders, self.rudder_low, self.rudder_high)
+
+    def _check(self, state, rudders) -> None:
+        if not np.all(np.isfinite(state)):
+            b = int(np.argwhere(~np.isfinite(state))[0, 0])
+            raise PlantDiverged(f"{self.method} ensemble: state is NaN/inf at step {self.steps} "
+                                f"(batch {b}): {state[b]}")
+        f = self.features(state, self._clip(rudders))[:, self._check_cols]
+        names = [self.inputs[i] for i in self._check_cols]
+        lo, hi = self.envelope.low[self._check_cols], self.envelope.high[self._check_cols]
+        bad = (f < lo) | (f > hi)
+        if bad.any():
+            b, c = (int(v) for v in np.argwhere(bad)[0])
+            raise PlantDiverged(
+                f"{self.method} ensemble left its training envelope at step {self.steps} "
+                f"(batch {b}): {names[c]} = {f[b, c]:.4g} outside [{lo[c]:.4g}, {hi[c]:.4g}] "
+                f"(training range +- {self.envelope.margin:.0%} of the range)")
+
+    def step(self, rudders: np.ndarray) -> np.ndarray:
+        from auvid.vehicle.kinematics import eta_dot
+
+        if self._state is None:
+            raise RuntimeError("EnsemblePlant.step before reset")
+        state = self._state
+        B = state.shape[0]
+        rud = self._clip(np.broadcast_to(np.atleast_2d(np.asarray(rudders, dtype=float)),
+                                         (B, 2)))
+        self._check(state, rud)
+        f_now = self.features(state, rud)
+        x = np.concatenate([self._past, f_now[:, None]], axis=1)
+        nu_next = self.predictor.predict(x, state, rud)[:, self._nu_order]
+        nu, eta = state[:, :6], state[:, 6:]
+        e0 = eta_dot(eta, nu, self.current_ned)
+        e1 = eta_dot(eta + self.dt * e0, nu_next, self.current_ned)
+        new = np.concatenate([nu_next, eta + 0.5 * self.dt * (e0 + e1)], axis=1)
+        self._past = x[:, 1:]
+        self._state = new
+        self.steps += 1
+        if not np.all(np.isfinite(new)):
+            self._check(new, rud)
+        return new[0].copy() if self._single else new.copy()
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._state[0].copy() if self._single else self._state.copy()
+
+
+def load_ensemble(models_dir, method: str = "dbo-dtcn", dt: float | None = None) -> EnsemblePlant:
+    """The trained ``method`` of ``models_dir`` as a batched ``Plant`` (no MLflow needed)."""
+    predictor, meta = load_predictor(Path(models_dir), method)
+    if dt is not None and abs(float(dt) - meta["dt"]) > 1e-9:
+        raise ValueError(f"load_ensemble: dt={dt} but the models in {models_dir} are discrete-time "
+                         f"models at dt={meta['dt']} s (the data step); step the plant at that rate")
+    return EnsemblePlant(predictor, meta["inputs"], meta["window"], meta["dt"],
+                         Envelope.from_dict(meta["envelope"]), meta["dofs"], method)

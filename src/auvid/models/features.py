@@ -1,0 +1,169 @@
+"""Samples for the per-DOF models: sliding windows of inputs, the next-step target, scaling, envelope.
+
+One sample at time k is the window of inputs over k-W+1..k (states and the rudders applied at k)
+and the target of one DOF at k+1 (Eq. 15: x_{k+1} = F(x_k, delta_k)). The target is the increment
+nu_{k+1} - nu_k by default (``target: increment``): at 25 Hz the next value is almost the current
+one, so learning the increment puts the whole model capacity on the dynamics.
+
+Pure numpy: no Hydra, MLflow or Lightning here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from auvid.data.schema import NU, RUDDERS, STATE, column_array
+
+TARGETS = ("increment", "next")
+INPUT_COLUMNS = STATE + RUDDERS  # what a plant can feed back: the 12-state and the two rudders
+
+
+class SampleError(ValueError):
+    """Impossible sample settings or data too short for them; the message names the value."""
+
+
+def check_inputs(inputs: list[str], dofs: list[str]) -> None:
+    bad = [c for c in inputs if c not in INPUT_COLUMNS]
+    if bad:
+        raise SampleError(f"model.inputs: {bad} are not state/rudder columns {list(INPUT_COLUMNS)}")
+    missing = [d for d in dofs if d not in inputs]
+    if missing:
+        raise SampleError(f"model.inputs {inputs} must contain every modelled DOF (missing {missing})")
+    if len(set(inputs)) != len(inputs):
+        raise SampleError(f"model.inputs {inputs} lists a column twice")
+
+
+@dataclass
+class Windows:
+    """Raw (unscaled) samples of one or more tests, all DOFs at once."""
+
+    x: np.ndarray  # (N, W, F) inputs
+    nu_now: np.ndarray  # (N, D) the modelled DOFs at k
+    nu_next: np.ndarray  # (N, D) the modelled DOFs at k+1
+    test: np.ndarray  # (N,) index of the test each sample came from
+    k: np.ndarray  # (N,) row of time k in its test
+    state: np.ndarray  # (N, 12) the state at k (absent DOFs are 0)
+    rudders: np.ndarray  # (N, 2) the rudders at k
+
+
+def test_windows(frame, inputs: list[str], dofs: list[str], window: int, name: str = "test",
+                 start: int = 0, stop: int | None = None) -> Windows:
+    """All windows whose time k lies in rows [start + W - 1, stop - 1) of one test."""
+    feats = np.stack([column_array(frame, c) for c in inputs], axis=1)
+    nu = np.stack([column_array(frame, d) for d in dofs], axis=1)
+    stop = len(frame) if stop is None else stop
+    ks = np.arange(start + window - 1, stop - 1)
+    if ks.size == 0:
+        raise SampleError(f"{name}: rows {start}..{stop} are too few for window {window} "
+                          f"(need at least {window + 1})")
+    idx = ks[:, None] + np.arange(-window + 1, 1)[None, :]
+    state = np.stack([column_array(frame, c) if c in frame.columns else np.zeros(len(frame))
+                      for c in STATE], axis=1)
+    rudders = np.stack([column_array(frame, c) for c in RUDDERS], axis=1)
+    return Windows(x=feats[idx], nu_now=nu[ks], nu_next=nu[ks + 1], test=np.zeros(ks.size, int),
+                   k=ks, state=state[ks], rudders=rudders[ks])
+
+
+def concat(parts: list[Windows]) -> Windows:
+    for i, p in enumerate(parts):
+        p.test = np.full(p.k.size, i)
+    return Windows(*(np.concatenate([getattr(p, f) for p in parts])
+                     for f in ("x", "nu_now", "nu_next", "test", "k", "state", "rudders")))
+
+
+def target_of(w: Windows, target: str) -> np.ndarray:
+    """(N, D) physical target: increment nu_{k+1} - nu_k, or the next value nu_{k+1}."""
+    if target == "increment":
+        return w.nu_next - w.nu_now
+    if target == "next":
+        return w.nu_next.copy()
+    raise SampleError(f"model.target {target!r} is not one of {TARGETS}")
+
+
+@dataclass
+class Scaler:
+    """Standardisation from training samples only: inputs per feature, targets per DOF."""
+
+    x_mean: np.ndarray
+    x_std: np.ndarray
+    y_mean: np.ndarray
+    y_std: np.ndarray
+
+    @classmethod
+    def fit(cls, x: np.ndarray, y: np.ndarray) -> Scaler:
+        flat = x.reshape(-1, x.shape[-1])
+        return cls(flat.mean(0), _safe_std(flat), y.mean(0), _safe_std(y))
+
+    def x(self, x: np.ndarray) -> np.ndarray:
+        return ((x - self.x_mean) / self.x_std).astype(np.float32)
+
+    def to_dict(self) -> dict:
+        return {k: np.asarray(v).tolist() for k, v in self.__dict__.items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Scaler:
+        return cls(**{k: np.asarray(v, dtype=float) for k, v in d.items()})
+
+
+def _safe_std(a: np.ndarray) -> np.ndarray:
+    s = a.std(0)
+    # A column that never moves (e.g. roll rate in a planar test) would divide by zero.
+    return np.where(s > 1e-12, s, 1.0)
+
+
+@dataclass
+class Envelope:
+    """Per-input range seen in training, widened by ``margin`` x range on each side."""
+
+    names: list[str]
+    low: np.ndarray
+    high: np.ndarray
+    margin: float = 0.25
+    lo_data: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    hi_data: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @classmethod
+    def fit(cls, x: np.ndarray, names: list[str], margin: float) -> Envelope:
+        flat = x.reshape(-1, x.shape[-1])
+        lo, hi = flat.min(0), flat.max(0)
+        span = np.maximum(hi - lo, 1e-6)
+        return cls(list(names), lo - margin * span, hi + margin * span, margin, lo, hi)
+
+    def violation(self, feats: np.ndarray) -> tuple[int, int] | None:
+        """(row, column) of the first feature outside the envelope, or None. feats: (B, F)."""
+        bad = (feats < self.low) | (feats > self.high) | ~np.isfinite(feats)
+        if not bad.any():
+            return None
+        b, c = np.argwhere(bad)[0]
+        return int(b), int(c)
+
+    def to_dict(self) -> dict:
+        return {"names": self.names, "low": self.low.tolist(), "high": self.high.tolist(),
+                "margin": self.margin, "lo_data": np.asarray(self.lo_data).tolist(),
+                "hi_data": np.asarray(self.hi_data).tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Envelope:
+        return cls(list(d["names"]), np.asarray(d["low"]), np.asarray(d["high"]), d["margin"],
+                   np.asarray(d.get("lo_data", [])), np.asarray(d.get("hi_data", [])))
+
+
+def split_training_tests(tables: dict, inputs: list[str], dofs: list[str], window: int,
+                         es_fraction: float) -> tuple[Windows, Windows]:
+    """Fit / early-stopping samples from the training tests: the last ``es_fraction`` of every test
+    (time-contiguous, so overlapping windows never straddle the two) is held out for early stopping."""
+    if not 0.0 < es_fraction < 0.9:
+        raise SampleError(f"train.early_stopping_fraction={es_fraction} must be in (0, 0.9)")
+    fit, es = [], []
+    for name, frame in tables.items():
+        n = len(frame)
+        cut = int(round(n * (1.0 - es_fraction)))
+        fit.append(test_windows(frame, inputs, dofs, window, name, 0, cut))
+        es.append(test_windows(frame, inputs, dofs, window, name, cut - window + 1, n))
+    return concat(fit), concat(es)
+
+
+__all__ = ["NU", "Windows", "Scaler", "Envelope", "test_windows", "concat", "target_of",
+           "split_training_tests", "check_inputs", "SampleError", "TARGETS", "INPUT_COLUMNS"]

@@ -1,0 +1,147 @@
+"""``auvid evaluate``: one-step and free-running accuracy of every trained method on the three
+validation manoeuvres (Table 6), zigzag overshoots (Table 7), figures like Figures 12-19."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from auvid import artifacts, tracking
+
+
+def run(cfg, *subcommands) -> None:
+    import pandas as pd
+
+    from auvid.data.schema import read_dataset
+    from auvid.evaluation import accuracy
+    from auvid.models.ensemble import load_predictor, read_manifest
+
+    if subcommands:
+        raise ValueError(f"auvid evaluate takes no sub-command, got {list(subcommands)}")
+    t0 = time.perf_counter()
+    ev = cfg.evaluate
+    models_dir = Path(cfg.paths.models)
+    meta = read_manifest(models_dir)
+    reference = str(ev.reference)
+    if reference not in ("denoised", "truth"):
+        raise ValueError(f"evaluate.reference={reference!r} must be 'denoised' or 'truth'")
+    # score against the kind of data the models were trained on, or the clean truth
+    data_dir = Path(meta["source"]) if reference == "denoised" else Path(cfg.paths.truth)
+    manifest, tables = read_dataset(data_dir, split="validation")
+    if not tables:
+        raise ValueError(f"{data_dir}/manifest.json lists no validation test")
+    truth = None
+    if (Path(cfg.paths.truth) / "manifest.json").is_file():
+        truth = read_dataset(Path(cfg.paths.truth), split="validation")[1]
+    wanted = list(ev.methods)
+    missing = [m for m in wanted if m not in meta["methods"]]
+    predictors = {m: load_predictor(models_dir, m)[0] for m in wanted if m in meta["methods"]}
+    modes = list(ev.modes)
+    preds = accuracy.predict_all(predictors, meta, tables, modes)
+    acc = accuracy.accuracy_table(preds, tables, meta["dofs"], meta["window"], reference)
+    summary = accuracy.summary_table(acc)
+    notes = []
+    for m in missing:
+        why = ("not trained: no tuned hyperparameters (data/tuned/hyperparameters.json); "
+               "run `auvid tune` then `auvid train`") if m == "dbo-dtcn" else "not trained"
+        notes.append({"method": m, "mode": "-", "dof": "-", "rmse": np.nan, "r2": np.nan,
+                      "smape": np.nan, "note": why})
+    summary["note"] = ""
+    if notes:
+        summary = pd.concat([summary, pd.DataFrame(notes)], ignore_index=True)
+    improvement = accuracy.improvement_table(acc, [tuple(p) for p in ev.improvement_pairs])
+    osa = accuracy.overshoot_table(preds, tables, manifest, reference, truth)
+    tdir, fdir = Path(cfg.paths.tables), Path(cfg.paths.figures) / "identification"
+    outputs = {
+        "table6_accuracy.csv": acc, "table6_summary.csv": summary,
+        "table6_improvement.csv": improvement, "table7_overshoot.csv": osa,
+    }
+    metrics = must_show(acc, osa, meta["dofs"], missing,
+                        {t.name: t.kind for t in manifest.tests})
+    metrics["wall_s"] = time.perf_counter() - t0
+    figures = []
+    if ev.figures:
+        from auvid.evaluation import figures as fg
+
+        for n in tables:
+            figures.append(fg.state_panels(tables[n], preds, n, fdir))
+        figures.append(fg.trajectories(tables, preds, fdir))
+        for mode in modes:
+            figures.append(fg.r2_radar(summary[summary["mode"] != "-"], mode, meta["dofs"], fdir))
+            figures.append(fg.smape_bars(summary[summary["mode"] != "-"], mode, meta["dofs"],
+                                         fdir))
+        if "one-step" in modes:
+            figures.append(fg.error_violins(tables, preds, "u", fdir))
+        if "free-running" in modes:
+            figures.append(fg.roll_rate_errors(tables, preds, fdir))
+    with tracking.stage_run(cfg, "evaluate", tags={"data_hash": meta["data_hash"],
+                                                    "reference": reference}):
+        import mlflow
+
+        tracking.log_config(cfg, ["evaluate"])
+        for name, frame in outputs.items():
+            artifacts.write_csv(tdir / name, frame)
+            tracking.log_table(frame, name)
+        artifacts.write_json(Path(cfg.paths.metrics) / "evaluate.json", metrics)
+        mlflow.log_metrics({k.replace("-", "_"): float(v) for k, v in _flat(metrics).items()
+                            if isinstance(v, int | float) and np.isfinite(v)})
+        tracking.log_files(figures, artifact_path="figures")
+    print(f"[evaluate] tables -> {tdir}/ ({', '.join(outputs)}); metrics -> "
+          f"{Path(cfg.paths.metrics) / 'evaluate.json'}; {len(figures)} figures -> {fdir}/; "
+          f"{time.perf_counter() - t0:.1f} s")
+    if missing:
+        print(f"[evaluate] not in the tables (not trained): {missing}")
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out |= _flat(v, f"{prefix}{k}.")
+        elif isinstance(v, bool):
+            out[f"{prefix}{k}"] = int(v)
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def must_show(acc, osa, dofs, missing, kinds: dict) -> dict:
+    """The issue's acceptance figures, computed from the tables (DTCN = the tuned one if present)."""
+    methods = set(acc.method)
+    main = "dbo-dtcn" if "dbo-dtcn" in methods else "dtcn"
+    out: dict = {"main_method": main, "not_trained": list(missing)}
+    if main not in methods:
+        return out
+    one = acc[acc["mode"] == "one-step"]
+    if "persistence" in methods and not one.empty:
+        beats = {}
+        for d in dofs:
+            a = one[(one.method == main) & (one.dof == d) & one.moves]
+            b = one[(one.method == "persistence") & (one.dof == d) & one.moves]
+            if not a.empty:
+                beats[d] = {"rmse": float(a.rmse.mean()), "persistence_rmse": float(b.rmse.mean()),
+                            "beats": bool(a.rmse.mean() < b.rmse.mean())}
+        out["one_step_vs_persistence"] = beats
+    free = acc[(acc["mode"] == "free-running") & (acc.method == main)]
+    want = {"hzz": ("u", "v", "r"), "turning": ("u", "v", "r"), "vzz": ("w", "q")}
+    r2s = {}
+    for _, row in free.iterrows():
+        kind = kinds.get(row["test"], "custom")
+        if kind in want and row["dof"] in want[kind]:
+            r2s[f"{row['test']}.{row['dof']}"] = float(row["r2"])
+    out["free_running_r2"] = r2s
+    out["free_running_r2_min"] = float(np.nanmin(list(r2s.values()))) if r2s else float("nan")
+    osa_main = osa[osa.method == main]
+    out["first_osa_error_pct"] = {r["test"]: float(r["first_osa_error_pct"])
+                                  for _, r in osa_main.iterrows()}
+    for m in sorted(methods):
+        sub = acc[(acc.method == m) & acc.moves]
+        for mode in sub["mode"].unique():
+            s = sub[sub["mode"] == mode]
+            out.setdefault("mean", {}).setdefault(m, {})[mode] = {
+                "rmse": float(s.rmse.mean()), "r2": float(s.r2.mean()),
+                "smape": float(s.smape.mean())}
+    return out
+

@@ -1,0 +1,42 @@
+"""``auvid import``: your CSV/Parquet manoeuvring logs -> a dataset (default ``data/imported``).
+
+All logs are read, mapped (columns, units), validated and, where needed, resampled before the
+dataset folder is written in one atomic step; a figure per test goes to ``<paths.figures>/import/``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def run(cfg, *subcommands: str) -> None:
+    import mlflow
+
+    from auvid import tracking
+    from auvid.data.importer import ImportSettings, import_logs
+    from auvid.data.schema import write_dataset
+
+    if subcommands:
+        raise ValueError(f"auvid import takes no sub-command, got {list(subcommands)}")
+    imp = cfg.importer
+    settings = ImportSettings.from_config(imp)
+    manifest, tables, notes = import_logs(Path(imp.input_dir), settings, str(imp.vehicle))
+    with tracking.stage_run(cfg, "import", tags={"vehicle": str(imp.vehicle)}):
+        tracking.log_config(cfg, ["importer"])
+        out = write_dataset(Path(imp.output_dir), manifest, tables)
+        print(f"[import] {len(tables)} tests from {imp.input_dir} -> {out} (DOFs {manifest.dofs})")
+        for note in notes:
+            print(f"[import] {note}")
+        figures = []
+        if imp.get("figures", True):
+            from auvid.data.figures import plot_test
+
+            folder = Path(cfg.paths.figures) / "import"
+            for info in manifest.tests:
+                figures.append(plot_test(tables[info.name], f"{info.name} ({info.kind}, {info.split})",
+                                         folder / f"{info.name}.png", dofs=info.extra.get("dofs")))
+            print(f"[import] {len(figures)} figures in {folder}/")
+        mlflow.log_metrics({"tests": len(tables), "rows": sum(len(t) for t in tables.values())})
+        mlflow.log_param("dofs", ",".join(manifest.dofs))
+        tracking.log_files([Path(out) / "manifest.json"], "import")
+        tracking.log_files(figures, "import/figures")

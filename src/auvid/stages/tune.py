@@ -1,0 +1,324 @@
+"""``auvid tune [worker|collect]``: tune the per-DOF DTCN hyperparameters (Table 5, Figure 11).
+
+* ``auvid tune`` runs every (sampler, DOF) study of ``tune.samplers`` x ``tune.dofs`` (or the one
+  named by ``tune.only_sampler`` / ``tune.only_dof``) up to ``tune.n_trials``, then collects
+  (unless one study was selected: dvc's matrix runs ``auvid tune collect`` last).
+* ``auvid tune worker`` joins the same studies from another process or machine (same config and
+  storage); it never fails RUNNING trials and never collects.
+* ``auvid tune collect`` writes the tables, ``data/tuned/hyperparameters.json`` and the figures
+  from the storage.
+
+Objective: the DTCN's RMSE on the early-stopping split of the training tests (never the three
+validation manoeuvres), from ``auvid.models.training.fit_dof``. Studies are resumable (see
+``auvid.tuning.hpo``). MLflow: one parent run per study (tags sampler, dof, study), a nested run
+per trial, and ``best_value`` with step = trial number in the parent run, so the MLflow UI
+compares samplers side by side.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from pathlib import Path
+
+from auvid.config import ConfigError
+
+PARAMS = ("lr", "weight_decay", "neurons", "keys")
+# Mei et al. 2024, Table 5 (DBO-tuned values per DOF)
+PAPER_TABLE5 = {
+    "u": {"lr": 1.00e-2, "weight_decay": 5.87e-4, "neurons": 13, "keys": 3},
+    "v": {"lr": 1.00e-2, "weight_decay": 4.89e-4, "neurons": 35, "keys": 10},
+    "r": {"lr": 5.40e-3, "weight_decay": 8.85e-4, "neurons": 17, "keys": 2},
+    "p": {"lr": 3.72e-3, "weight_decay": 7.10e-4, "neurons": 35, "keys": 4},
+    "q": {"lr": 8.65e-3, "weight_decay": 1.00e-3, "neurons": 40, "keys": 3},
+    "w": {"lr": 1.00e-2, "weight_decay": 1.00e-3, "neurons": 10, "keys": 2},
+}
+
+
+# -- configuration ---------------------------------------------------------------------------------
+def settings(cfg) -> dict:
+    from omegaconf import OmegaConf
+
+    from auvid.tuning.hpo import SAMPLERS, search_space
+
+    t = OmegaConf.to_container(cfg.tune, resolve=True)
+    for s in t["samplers"] + [t["sampler"]]:
+        if s not in SAMPLERS:
+            raise ConfigError(f"tune.samplers / tune.sampler: unknown sampler {s!r}; choose from {list(SAMPLERS)}")
+    if int(t["n_trials"]) < 1 or int(t["population"]) < 1:
+        raise ConfigError(f"tune.n_trials and tune.population must be >= 1, got {t['n_trials']}, {t['population']}")
+    if int(t["n_jobs"]) < 1:
+        raise ConfigError(f"tune.n_jobs must be >= 1, got {t['n_jobs']}")
+    for key, allowed in (("only_dof", t["dofs"]), ("only_sampler", t["samplers"])):
+        if t.get(key) is not None and t[key] not in allowed:
+            raise ConfigError(f"tune.{key}={t[key]!r} is not in {allowed}")
+    try:
+        t["distributions"] = search_space(t["space"])
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+    return t
+
+
+def studies(t: dict) -> list[tuple[str, str]]:
+    """(sampler, dof) pairs this invocation works on."""
+    samplers = [t["only_sampler"]] if t.get("only_sampler") else list(t["samplers"])
+    dofs = [t["only_dof"]] if t.get("only_dof") else list(t["dofs"])
+    return [(s, d) for s in samplers for d in dofs]
+
+
+def config_key(cfg, t: dict) -> str:
+    """Hash of everything a trial's value depends on: a changed setting starts fresh studies."""
+    from omegaconf import OmegaConf
+
+    from auvid.artifacts import dir_hash
+    from auvid.models.training import dataset_folder
+
+    try:
+        data = dir_hash(dataset_folder(cfg))
+    except FileNotFoundError:
+        data = "no-data"
+    parts = {"space": t["space"], "n_trials": t["n_trials"], "population": t["population"],
+             "max_epochs": t["max_epochs"], "seed": t["seed"], "prune": t["prune"], "data": data,
+             "model": OmegaConf.to_container(cfg.model, resolve=True),
+             "train": {k: OmegaConf.select(cfg, f"train.{k}") for k in
+                       ("batch_size", "patience", "early_stopping_fraction", "max_epochs", "dofs")}}
+    return hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:8]
+
+
+def study_name(cfg, sampler: str, dof: str, key: str) -> str:
+    return f"{cfg.study_name}-tune-{dof}-{sampler}-{key}"
+
+
+def open_study(cfg, t: dict, sampler: str, dof: str, key: str):
+    import optuna
+
+    from auvid.tuning.hpo import make_sampler, open_storage, storage_url
+
+    url = storage_url(t.get("storage"), Path(cfg.paths.studies), f"tune-{dof}-{sampler}")
+    storage = open_storage(url, heartbeat_s=t.get("heartbeat_s"))
+    name = study_name(cfg, sampler, dof, key)
+    smp = make_sampler(sampler, int(t["seed"]), int(t["n_trials"]), int(t["population"]),
+                       t["distributions"])
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=1) if t["prune"] \
+        else optuna.pruners.NopPruner()
+    study = optuna.create_study(study_name=name, storage=storage, sampler=smp, pruner=pruner,
+                                direction="minimize", load_if_exists=True)
+    study.set_user_attr("sampler", sampler)
+    study.set_user_attr("dof", dof)
+    return study, url
+
+
+# -- objective -------------------------------------------------------------------------------------
+def dtcn_objective(cfg, t: dict, dof: str):
+    """Objective of one DOF's study: the DTCN's early-stopping RMSE (physical units)."""
+    import optuna
+
+    from auvid.models.training import fit_dof, prepare_dof_data
+
+    data = prepare_dof_data(cfg, dof)
+    space = t["distributions"]
+
+    def objective(trial: optuna.Trial) -> float:
+        hp = suggest(trial, space)
+        result = fit_dof(cfg, dof, hp, data, trial=trial if t["prune"] else None,
+                         max_epochs=t.get("max_epochs"))
+        trial.set_user_attr("epochs", int(result.epochs))
+        return float(result.val_rmse)
+
+    return objective
+
+
+def suggest(trial, space: dict) -> dict:
+    from optuna.distributions import IntDistribution
+
+    return {n: (trial.suggest_int(n, d.low, d.high, log=d.log) if isinstance(d, IntDistribution)
+                else trial.suggest_float(n, d.low, d.high, log=d.log)) for n, d in space.items()}
+
+
+# -- MLflow: parent run per study, nested run per trial --------------------------------------------
+class StudyLog:
+    """Logs a study to MLflow from any worker: finds (or makes) the study's parent run."""
+
+    def __init__(self, cfg, sampler: str, dof: str, name: str, url: str):
+        import mlflow
+
+        from auvid import tracking
+        from auvid.tracking import base_tags
+
+        tracking.setup(cfg)
+        self.client = mlflow.MlflowClient()
+        exp = self.client.get_experiment_by_name(str(cfg.study_name))
+        self.exp_id = exp.experiment_id
+        found = self.client.search_runs([self.exp_id], f"tags.optuna_study = '{name}' and tags.role = 'study'",
+                                        max_results=1)
+        tags = base_tags(cfg, "tune") | {"sampler": sampler, "dof": dof, "study": str(cfg.study_name),
+                                         "optuna_study": name, "role": "study",
+                                         "optuna_storage": _redacted(url)}
+        if found:
+            self.run_id = found[0].info.run_id
+        else:
+            run = self.client.create_run(self.exp_id, run_name=f"tune-{sampler}-{dof}", tags=tags)
+            self.run_id = run.info.run_id
+            self.client.log_batch(self.run_id, params=_params(
+                {"sampler": sampler, "dof": dof, "optuna_study": name}))
+        self.tags = tags
+        self.best = math.inf
+        self.start = time.perf_counter()
+
+    def trial(self, study, trial) -> None:
+        from mlflow.entities import Metric, Param
+
+        now = int(time.time() * 1000)
+        run = self.client.create_run(self.exp_id, run_name=f"trial-{trial.number}", tags=self.tags | {
+            "mlflow.parentRunId": self.run_id, "role": "trial", "state": trial.state.name,
+            "trial_number": str(trial.number)})
+        dur = ((trial.datetime_complete - trial.datetime_start).total_seconds()
+               if trial.datetime_complete and trial.datetime_start else float("nan"))
+        metrics = [Metric("duration_s", dur, now, 0)]
+        if trial.value is not None:
+            metrics.append(Metric("value", float(trial.value), now, 0))
+        self.client.log_batch(run.info.run_id, metrics=metrics,
+                              params=[Param(k, str(v)) for k, v in trial.params.items()])
+        self.client.set_terminated(run.info.run_id, "FINISHED" if trial.state.name == "COMPLETE" else "FAILED")
+        try:
+            best = study.best_value
+        except ValueError:  # no complete trial yet
+            best = math.inf
+        if math.isfinite(best):
+            self.client.log_metric(self.run_id, "best_value", best, now, step=trial.number)
+
+    def finish(self, study) -> None:
+        from auvid.tuning.hpo import counted
+
+        now = int(time.time() * 1000)
+        self.client.log_metric(self.run_id, "trials_counted", counted(study), now)
+        try:
+            self.client.log_metric(self.run_id, "best_val_rmse", study.best_value, now)
+        except ValueError:
+            pass
+        self.client.set_terminated(self.run_id, "FINISHED")
+
+
+def _params(d: dict):
+    from mlflow.entities import Param
+
+    return [Param(k, str(v)[:500]) for k, v in d.items()]
+
+
+def _redacted(url: str) -> str:
+    from auvid.tuning.hpo import _redact
+
+    return _redact(url)
+
+
+# -- the stage -------------------------------------------------------------------------------------
+def run(cfg, *subcommands: str) -> None:
+    mode = subcommands[0] if subcommands else "run"
+    if mode not in {"run", "worker", "collect"} or len(subcommands) > 1:
+        raise ConfigError(f"auvid tune takes one of: (nothing), worker, collect; got {list(subcommands)}")
+    t = settings(cfg)
+    if mode == "collect":
+        collect(cfg, t)
+        return
+    tune_studies(cfg, t, worker=(mode == "worker"))
+    if mode == "run" and not (t.get("only_dof") or t.get("only_sampler")):
+        collect(cfg, t)
+
+
+def tune_studies(cfg, t: dict, worker: bool = False, objective_for=None) -> None:
+    """Run the selected studies to budget; ``objective_for(dof)`` overrides the DTCN objective."""
+    from auvid.tuning.hpo import counted, fail_running, optimize_to_budget
+
+    if objective_for is None:  # DTCN trials: one torch thread per parallel trial
+        import torch
+
+        torch.set_num_threads(1 if int(t["n_jobs"]) > 1 else int(cfg.train.get("num_threads", 1) or 1))
+    key = config_key(cfg, t)
+    objectives: dict[str, object] = {}
+    for sampler, dof in studies(t):
+        study, url = open_study(cfg, t, sampler, dof, key)
+        if url.startswith("journal:") and not worker:
+            n = fail_running(study)
+            if n:
+                print(f"[tune] {study.study_name}: failed {n} orphaned RUNNING trial(s)")
+        before = counted(study)
+        if before >= int(t["n_trials"]):
+            print(f"[tune] {study.study_name}: complete ({before}/{t['n_trials']} trials)")
+            continue
+        if dof not in objectives:
+            objectives[dof] = objective_for(dof) if objective_for else dtcn_objective(cfg, t, dof)
+        log = StudyLog(cfg, sampler, dof, study.study_name, url)
+        start = time.perf_counter()
+        ran = optimize_to_budget(study, objectives[dof], int(t["n_trials"]), int(t["n_jobs"]),
+                                 on_trial=log.trial)
+        log.finish(study)
+        best = _best(study)
+        print(f"[tune] {sampler}/{dof}: +{ran} trials -> {counted(study)}/{t['n_trials']}, best val RMSE "
+              f"{best:.4g} in {time.perf_counter() - start:.0f} s (study {study.study_name} at "
+              f"{_redacted(url)}; MLflow run {log.run_id})")
+
+
+def _best(study) -> float:
+    try:
+        return float(study.best_value)
+    except ValueError:
+        return math.nan
+
+
+def collect(cfg, t: dict) -> None:
+    """Tables, tuned hyperparameters and figures from the storage (no training)."""
+    import pandas as pd
+
+    from auvid import tracking
+    from auvid.artifacts import save_figure, write_csv, write_json
+    from auvid.tuning.figures import hpo_convergence
+    from auvid.tuning.hpo import counted, trial_rows
+
+    key = config_key(cfg, t)
+    hpo_rows, table5, tuned, figs = [], [], {}, []
+    histories: dict[str, dict[str, list]] = {}
+    missing = []
+    for sampler in t["samplers"]:
+        for dof in t["dofs"]:
+            study, url = open_study(cfg, t, sampler, dof, key)
+            rows = trial_rows(study)
+            histories.setdefault(dof, {})[sampler] = rows
+            n = counted(study)
+            if n < int(t["n_trials"]):
+                missing.append(f"{sampler}/{dof} ({n}/{t['n_trials']})")
+            states = pd.Series([r["state"] for r in rows]).value_counts().to_dict() if rows else {}
+            best = _best(study)
+            hpo_rows.append({"sampler": sampler, "dof": dof, "best_val_rmse": best, "trials": n,
+                             "complete": states.get("COMPLETE", 0), "pruned": states.get("PRUNED", 0),
+                             "failed": states.get("FAIL", 0),
+                             "time_s": float(sum(r["duration_s"] for r in rows if math.isfinite(r["duration_s"]))),
+                             "study": study.study_name})
+            if sampler == t["sampler"] and math.isfinite(best):
+                bp = study.best_params
+                tuned[dof] = {**{p: bp[p] for p in PARAMS if p in bp}, "val_rmse": best,
+                              "sampler": sampler, "study": study.study_name}
+                table5.append({"dof": dof, **{p: bp.get(p) for p in PARAMS}, "val_rmse": best,
+                               **{f"paper_{p}": PAPER_TABLE5.get(dof, {}).get(p) for p in PARAMS}})
+    if missing:
+        raise RuntimeError(f"tune collect: studies below budget: {', '.join(missing)}; run `auvid tune` "
+                           "(it resumes them) before collecting")
+    tables, figures = Path(cfg.paths.tables), Path(cfg.paths.figures) / "tuning"
+    hpo = pd.DataFrame(hpo_rows)
+    with tracking.stage_run(cfg, "tune-collect", tags={"sampler": t["sampler"]}):
+        out_hpo = write_csv(tables / "sampler_hpo.csv", hpo)
+        out_t5 = write_csv(tables / "table5_hyperparameters.csv", pd.DataFrame(table5))
+        out_json = write_json(Path(t.get("tuned_path") or cfg.train.tuned), tuned)
+        for dof, by_sampler in histories.items():
+            figs.append(save_figure(hpo_convergence(by_sampler, dof, list(PARAMS)),
+                                    figures / f"hpo_convergence_{dof}.png"))
+        metrics = {f"best_val_rmse.{r['sampler']}.{r['dof']}": r["best_val_rmse"] for r in hpo_rows}
+        out_metrics = write_json(Path(cfg.paths.metrics) / "tune.json", metrics)
+        tracking.log_table(hpo, "sampler_hpo.csv")
+        tracking.log_files([out_t5, out_json] + figs)
+        import mlflow
+
+        mlflow.log_metrics({k: v for k, v in metrics.items() if math.isfinite(v)})
+    print(hpo.pivot(index="dof", columns="sampler", values="best_val_rmse").to_string())
+    print(f"[tune] wrote {out_hpo}, {out_t5}, {out_json}, {out_metrics} and {len(figs)} figures under {figures}")

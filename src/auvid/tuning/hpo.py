@@ -1,0 +1,190 @@
+"""Hyperparameter studies in an Optuna storage: samplers, search space, budget, resume.
+
+No MLflow, no Hydra here: the tune stage passes plain values and an objective. A study's budget
+counts every trial that reached COMPLETE, PRUNED or FAIL, so running the same study again (after a
+kill, or from another worker) only adds the trials still missing. A RUNNING trial orphaned by a
+killed process is failed through Optuna's heartbeat on RDB storages (SQLite, PostgreSQL, ...);
+journal storages have no heartbeat, so the main ``auvid tune`` fails the RUNNING trials it finds
+when it starts (extra workers never do).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.distributions import BaseDistribution, FloatDistribution, IntDistribution
+from optuna.trial import TrialState
+
+SAMPLERS = ("dbo", "tpe", "cmaes", "random", "gp", "qmc")
+COUNTED = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
+OVER_BUDGET = "over_budget"  # user attr of a trial a racing worker created past the budget
+
+
+def search_space(space: dict[str, dict]) -> dict[str, BaseDistribution]:
+    """``{name: {low, high, log?, int?}}`` -> Optuna distributions (the paper's box, Section 5.1)."""
+    out = {}
+    for name, spec in space.items():
+        try:
+            low, high = spec["low"], spec["high"]
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"tune.space.{name} needs low and high, got {spec}") from exc
+        if not low < high:
+            raise ValueError(f"tune.space.{name}: low={low} must be below high={high}")
+        if spec.get("int"):
+            out[name] = IntDistribution(int(low), int(high), log=bool(spec.get("log", False)))
+        else:
+            out[name] = FloatDistribution(float(low), float(high), log=bool(spec.get("log", False)))
+    return out
+
+
+def make_sampler(name: str, seed: int, n_trials: int, population: int = 4,
+                 space: dict[str, BaseDistribution] | None = None) -> optuna.samplers.BaseSampler:
+    """The sampler called ``name``, seeded; DBO's schedule spans ``n_trials``."""
+    s = optuna.samplers
+    if name == "dbo":
+        from auvid.tuning.sampler import DBOSampler
+
+        return DBOSampler(population_size=population,
+                          n_generations=max(1, n_trials // population - 1), seed=seed,
+                          search_space=space)
+    makers: dict[str, Callable[[], optuna.samplers.BaseSampler]] = {
+        "tpe": lambda: s.TPESampler(seed=seed),
+        "cmaes": lambda: s.CmaEsSampler(seed=seed, warn_independent_sampling=False),
+        "random": lambda: s.RandomSampler(seed=seed),
+        "gp": lambda: s.GPSampler(seed=seed),
+        "qmc": lambda: s.QMCSampler(seed=seed),
+    }
+    if name not in makers:
+        raise ValueError(f"unknown sampler {name!r}; choose from {list(SAMPLERS)}")
+    return makers[name]()
+
+
+def storage_url(storage: str | None, studies_dir: Path, file_stem: str) -> str:
+    """``None`` -> one SQLite file per study under ``studies_dir``; else the URL as given."""
+    if storage:
+        return str(storage)
+    studies_dir.mkdir(parents=True, exist_ok=True)
+    return f"sqlite:///{(studies_dir / f'{file_stem}.db').resolve()}"
+
+
+def open_storage(url: str, heartbeat_s: float | None = None):
+    """An Optuna storage for ``url``: ``journal:<file>`` or any SQLAlchemy URL (with heartbeat)."""
+    if url.startswith("journal:"):
+        from optuna.storages.journal import JournalFileBackend, JournalStorage
+
+        path = Path(url.removeprefix("journal:"))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(path)))
+    kwargs: dict[str, Any] = {}
+    if url.startswith("sqlite"):
+        kwargs["engine_kwargs"] = {"connect_args": {"timeout": 60}}  # workers wait for the lock
+    elif url.startswith("postgresql"):
+        kwargs["engine_kwargs"] = {"pool_pre_ping": True, "connect_args": {"connect_timeout": 10}}
+    if heartbeat_s:
+        kwargs |= {"heartbeat_interval": max(1, int(heartbeat_s)),
+                   "grace_period": max(2, int(2 * heartbeat_s))}
+    for attempt in range(3):
+        try:
+            return optuna.storages.RDBStorage(url, **kwargs)
+        except Exception as exc:  # driver errors vary; name the store
+            # two workers creating a fresh database race on its schema: the loser retries once
+            # the winner has committed it
+            if attempt == 2 or "alembic_version" not in str(exc) and "already exists" not in str(exc):
+                raise ConnectionError(f"Optuna storage {_redact(url)} is unreachable: {exc}") from exc
+            time.sleep(0.5 + attempt)
+    raise AssertionError("unreachable")
+
+
+def _redact(url: str) -> str:
+    if "@" in url and "://" in url:
+        scheme, rest = url.split("://", 1)
+        return f"{scheme}://***@{rest.split('@', 1)[1]}"
+    return url
+
+
+def counted(study: optuna.Study) -> int:
+    """Trials that count toward the budget (COMPLETE + PRUNED + FAIL, excluding race overshoots)."""
+    return sum(1 for t in study.get_trials(deepcopy=False, states=COUNTED)
+               if not t.user_attrs.get(OVER_BUDGET))
+
+
+def fail_running(study: optuna.Study) -> int:
+    """Mark every RUNNING trial FAIL (journal storage, no other worker alive); returns how many."""
+    n = 0
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL):
+            study._storage.set_trial_user_attr(t._trial_id, "failed_reason", "orphaned RUNNING trial")
+            n += 1
+    return n
+
+
+def optimize_to_budget(study: optuna.Study, objective: Callable[[optuna.Trial], float],
+                       n_trials: int, n_jobs: int = 1,
+                       on_trial: Callable[[optuna.Study, optuna.trial.FrozenTrial], None] | None = None,
+                       ) -> int:
+    """Run trials until ``n_trials`` count toward the budget; returns how many this call ran.
+
+    Exceptions in ``objective`` and NaN values make the trial FAIL and the study goes on.
+    """
+    if n_trials < 1:
+        raise ValueError(f"n_trials must be >= 1, got {n_trials}")
+    before = counted(study)
+    if before >= n_trials:
+        return 0
+
+    def guarded(trial: optuna.Trial) -> float:
+        # trial numbers are allocated atomically by the storage: only 0..n_trials-1 count (a
+        # worker racing past the budget gets a number beyond it and stops without training)
+        if trial.number >= n_trials + _not_counted_before(study, trial.number):
+            trial.set_user_attr(OVER_BUDGET, True)
+            study.stop()
+            raise optuna.TrialPruned("over budget")
+        value = objective(trial)
+        if value is None or not math.isfinite(float(value)):
+            raise FloatingPointError(f"objective returned {value}")
+        return float(value)
+
+    def stop_at_budget(study: optuna.Study, trial: optuna.trial.FrozenTrial) -> None:
+        if on_trial is not None and not trial.user_attrs.get(OVER_BUDGET):
+            on_trial(study, trial)
+        if counted(study) >= n_trials:
+            study.stop()
+
+    remaining = n_trials - before
+    study.optimize(guarded, n_trials=remaining, n_jobs=n_jobs, catch=(Exception,),
+                   callbacks=[stop_at_budget], gc_after_trial=False, show_progress_bar=False)
+    return counted(study) - before
+
+
+def _not_counted_before(study: optuna.Study, number: int) -> int:
+    """Trials numbered below ``number`` that do not count (earlier over-budget trials)."""
+    return sum(1 for t in study.get_trials(deepcopy=False)
+               if t.number < number and t.user_attrs.get(OVER_BUDGET))
+
+
+def trial_rows(study: optuna.Study) -> list[dict[str, Any]]:
+    """Every counted trial: number, state, value, params, duration (for tables and plots)."""
+    rows = []
+    for t in study.get_trials(deepcopy=False):
+        if t.user_attrs.get(OVER_BUDGET) or t.state not in COUNTED:
+            continue
+        dur = (t.datetime_complete - t.datetime_start).total_seconds() if (
+            t.datetime_complete and t.datetime_start) else math.nan
+        rows.append({"number": t.number, "state": t.state.name, "value": t.value,
+                     "params": dict(t.params), "duration_s": dur})
+    return rows
+
+
+def wait_for(predicate: Callable[[], bool], timeout_s: float, poll_s: float = 0.2) -> bool:
+    """Poll ``predicate`` until true or ``timeout_s`` passes (used by tests and workers)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()

@@ -1,0 +1,97 @@
+"""`auvid follow` end to end on the physics plant in a scratch study, and its failure modes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from auvid.config import compose
+from auvid.control.following import Autopilot, follow_route
+from auvid.control.los import LOSParams
+from auvid.stages import follow
+
+SHORT_ROUTE = "index,x,y,z\n0,0,0,10\n1,30,5,12\n2,45,30,12\n"
+
+
+def write_route(study_dir, text=SHORT_ROUTE):
+    route = study_dir / "data" / "route"
+    route.mkdir(parents=True, exist_ok=True)
+    (route / "waypoints.csv").write_text(text)
+    (route / "route.json").write_text(json.dumps({"planner": "test"}))
+
+
+def test_stage_follows_the_route_and_writes_everything(study_dir):
+    import mlflow
+
+    write_route(study_dir)
+    cfg = compose(["study=smoke", "follow.plants=[physics]", "follow.guidance=[los,ilos]",
+                   "follow.time_limit_s=60"])
+    follow.run(cfg)
+    errors = pd.read_csv(study_dir / "reports/tables/following_errors.csv")
+    assert len(errors) == 4  # 2 currents x 2 guidance variants
+    assert set(errors["status"]) == {"reached"}, errors[["status", "message"]]
+    calm = errors[(errors.current_kn == 0) & (errors.guidance == "los")].iloc[0]
+    assert calm.rms_e_y_m < 2.0 and calm.rms_e_z_m < 1.0
+    # the 0.5 kn current from 135 deg pushes harder than no current
+    los = errors[errors.guidance == "los"].set_index("current_kn")
+    assert los.loc[0.5, "rms_e_y_m"] > los.loc[0.0, "rms_e_y_m"]
+    series = pd.read_parquet(study_dir / "reports/following/physics_los_0.5kn.parquet")
+    assert {"t", "x", "y", "z", "delta1", "delta2", "e_y", "e_z"} <= set(series.columns)
+    assert np.isfinite(series[["x", "e_y"]].to_numpy()).all()
+    figs = sorted(p.name for p in (study_dir / "reports/figures/following").glob("*.png"))
+    assert "track_physics_los.png" in figs and len(figs) == 6
+    metrics = json.loads((study_dir / "reports/metrics/following.json").read_text())
+    assert metrics["physics_los"]["0.0kn"]["reached"] is True
+    wps = pd.read_csv(study_dir / "reports/tables/following_waypoints.csv")
+    assert len(wps) == 4 * 3
+    goal = wps[(wps.waypoint == 2) & (wps.guidance == "los")]
+    assert (goal.closest_approach_m <= 5.0).all()  # reached: inside the acceptance radius
+    gap = pd.read_csv(study_dir / "reports/tables/following_model_gap.csv")
+    assert gap.empty  # no learned plant in this study
+    runs = mlflow.search_runs(experiment_names=[cfg.study_name])
+    assert len(runs) == 3  # the stage run and one nested run per current speed
+    assert runs["tags.current_kn"].dropna().astype(float).tolist().count(0.5) == 1
+
+
+def test_missing_route_names_the_file(study_dir):
+    with pytest.raises(FileNotFoundError, match="waypoints.csv"):
+        follow.run(compose(["study=smoke"]))
+
+
+def test_bad_route_file_names_the_column(study_dir):
+    write_route(study_dir, "index,x,y\n0,0,0\n1,1,1\n")
+    with pytest.raises(ValueError, match=r"missing column\(s\) \['z'\]"):
+        follow.run(compose(["study=smoke"]))
+
+
+def test_infeasible_route_is_refused_or_flagged(study_dir):
+    # too deep: refused before any simulation
+    write_route(study_dir, "index,x,y,z\n0,0,0,10\n1,40,0,10\n2,80,0,150\n")
+    with pytest.raises(follow.RouteInfeasible, match="waypoint 2 depth 150.0 m"):
+        follow.run(compose(["study=smoke", "follow.feasibility=error"]))
+    # a hairpin tighter than the (given) turning circle: refused, or flagged in the table
+    write_route(study_dir, "index,x,y,z\n0,0,0,10\n1,40,0,10\n2,38,2,10\n")
+    hairpin = ["study=smoke", "follow.plants=[physics]", "follow.turning_radius_m=6.0",
+               "follow.autopilot.signs=[-1,-1]", "follow.time_limit_s=5"]
+    with pytest.raises(follow.RouteInfeasible, match="waypoint 1.*turning radius 6.0 m"):
+        follow.run(compose(hairpin + ["follow.feasibility=error"]))
+    assert not (study_dir / "reports/tables/following_errors.csv").exists()
+    follow.run(compose(hairpin))
+    errors = pd.read_csv(study_dir / "reports/tables/following_errors.csv")
+    assert (errors.route_problems == 1).all() and not errors.reached.any()
+
+
+def test_model_gap_compares_trajectories(toy_plant):
+    route = np.array([[0.0, 0, 10], [100.0, 30, 10]])
+    s0 = np.zeros(12)
+    s0[6:9] = route[0]
+    currents = np.zeros((1, 3))
+    same = follow_route(toy_plant(), route, s0, currents, LOSParams(), Autopilot(), 200.0)
+    other = follow_route(toy_plant(k_r=0.2, tau=3.0), route, s0, currents, LOSParams(), Autopilot(), 200.0)
+    gap = follow.model_gap({("learned", "los"): same, ("physics", "los"): same}, [0.0])
+    assert gap.loc[0, "max_position_diff_m"] == pytest.approx(0.0, abs=1e-9)
+    gap = follow.model_gap({("learned", "los"): other, ("physics", "los"): same}, [0.0])
+    assert gap.loc[0, "max_position_diff_m"] > 0.5

@@ -1,0 +1,126 @@
+"""The closed loop on a toy plant: goal reached, currents, ILOS, batching, divergence, pre-checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvid.control.following import (
+    KNOT,
+    Autopilot,
+    current_vector,
+    follow_route,
+    measure_turning_radius,
+    probe_rudder_signs,
+    route_feasibility,
+)
+from auvid.control.los import LOSParams
+
+ROUTE = np.array([[0.0, 0.0, 10.0], [120.0, 20.0, 12.0], [150.0, 150.0, 20.0], [300.0, 180.0, 20.0]])
+
+
+def start_state(route=ROUTE):
+    s = np.zeros(12)
+    s[6:9] = route[0]
+    d = route[1] - route[0]
+    s[11] = np.arctan2(d[1], d[0])
+    return s
+
+
+def test_current_direction_conventions():
+    c = current_vector(0.5, 135.0, "from")  # from south-east, flowing to north-west
+    assert c[0] > 0 and c[1] < 0 and c[2] == 0
+    assert np.isclose(np.linalg.norm(c), 0.5 * KNOT)
+    np.testing.assert_allclose(current_vector(0.5, 315.0, "towards"), c, atol=1e-12)
+    with pytest.raises(ValueError, match="convention"):
+        current_vector(0.5, 135.0, "to")
+
+
+def test_reaches_the_goal_without_current(toy_plant):
+    runs = follow_route(toy_plant(), ROUTE, start_state(), np.zeros((1, 3)), LOSParams(),
+                        Autopilot(), time_limit_s=600.0)
+    run = runs[0]
+    s = run.summary()
+    assert run.reached, run.message
+    assert np.linalg.norm(run.states[-1, 6:9] - ROUTE[-1]) <= LOSParams().acceptance_radius_m
+    assert s["rms_e_y_m"] < 3.0 and s["rms_e_z_m"] < 2.0
+    # not far slower than sailing the route length at the surge speed
+    length = np.linalg.norm(np.diff(ROUTE, axis=0), axis=1).sum()
+    assert s["time_to_goal_s"] < 1.3 * length / 1.5
+    assert np.all(np.abs(run.rudders) <= Autopilot().fins.max_angle_rad + 1e-12)
+
+
+def test_integral_los_removes_the_steady_offset_of_a_current(toy_plant):
+    route = np.array([[0.0, 0.0, 10.0], [600.0, 0.0, 10.0]])
+    current = np.array([[0.0, 0.4, 0.0]])  # pure cross current to starboard
+    pure = follow_route(toy_plant(), route, start_state(route), current, LOSParams(lookahead_m=8.0),
+                        Autopilot(), 600.0)[0]
+    ilos = follow_route(toy_plant(), route, start_state(route), current,
+                        LOSParams(lookahead_m=8.0, integral=True), Autopilot(), 600.0)[0]
+    assert pure.reached and ilos.reached
+    offset = pure.summary()["steady_e_y_m"]
+    # the PID loop tracks the heading closely, so the pure-LOS offset is near the analytic one
+    expected = 8.0 * np.tan(np.arcsin(0.4 / 1.5))
+    assert offset == pytest.approx(expected, rel=0.15)
+    assert abs(ilos.summary()["steady_e_y_m"]) < 0.1 * abs(offset)
+
+
+def test_batched_and_sequential_runs_agree(toy_plant):
+    currents = np.stack([current_vector(v, 135.0) for v in (0.0, 0.3, 0.5)])
+    batched_plant = toy_plant(batched=True)
+    batched = follow_route(batched_plant, ROUTE, start_state(), currents, LOSParams(), Autopilot(), 600.0)
+    single = follow_route(toy_plant(batched=False), ROUTE, start_state(), currents, LOSParams(),
+                          Autopilot(), 600.0)
+    assert batched_plant.calls == max(len(r.t) for r in batched) - 1  # one batch, not three runs
+    for a, b in zip(batched, single, strict=True):
+        assert a.status == b.status == "reached"
+        np.testing.assert_allclose(a.states, b.states, atol=1e-9)
+    # the current pushes the vehicle off the path: errors grow with its speed
+    rms = [r.summary()["rms_e_y_m"] for r in batched]
+    assert rms[0] < rms[2]
+
+
+def test_divergence_is_flagged_only_for_the_diverging_run(toy_plant):
+    currents = np.stack([current_vector(v, 135.0) for v in (0.0, 0.1, 0.5)])
+    plant = toy_plant(diverge_above=0.2, diverge_after_s=20.0)
+    runs = follow_route(plant, ROUTE, start_state(), currents, LOSParams(), Autopilot(), 600.0)
+    assert [r.status for r in runs] == ["reached", "reached", "diverged"]
+    assert "toy plant left its envelope" in runs[2].message
+    assert 19.0 <= runs[2].t_end <= 21.0 and np.isfinite(runs[2].states).all()
+    # the undisturbed runs are the same as without the diverging member
+    alone = follow_route(toy_plant(), ROUTE, start_state(), currents[:2], LOSParams(), Autopilot(), 600.0)
+    np.testing.assert_allclose(runs[1].states, alone[1].states)
+
+
+def test_time_limit_and_missed_goal(toy_plant):
+    run = follow_route(toy_plant(), ROUTE, start_state(), np.zeros((1, 3)), LOSParams(),
+                       Autopilot(), time_limit_s=30.0)[0]
+    assert run.status == "time-limit" and "from the goal" in run.message
+    assert run.t_end == pytest.approx(30.0)
+    # a current far stronger than the vehicle sweeps it past the goal
+    run = follow_route(toy_plant(), np.array([[0.0, 0, 10], [100.0, 0, 10]]), start_state(),
+                       np.array([[0.0, 3.0, 0.0]]), LOSParams(), Autopilot(), 300.0)[0]
+    assert run.status in {"missed", "time-limit"} and not run.reached
+
+
+def test_probed_signs_and_turning_radius(toy_plant):
+    assert probe_rudder_signs(toy_plant(k_r=-0.5, k_q=0.5), start_state()) == (-1.0, 1.0)
+    radius = measure_turning_radius(toy_plant(), start_state(), np.deg2rad(20.0), seconds=30.0)
+    assert radius == pytest.approx(1.5 / (0.5 * np.deg2rad(20.0)), rel=0.02)
+    # a plant following the wrong sign convention is steered the right way once probed
+    plant = toy_plant(k_r=-0.5)
+    ap = Autopilot(heading_sign=probe_rudder_signs(plant, start_state())[0])
+    assert follow_route(plant, ROUTE, start_state(), np.zeros((1, 3)), LOSParams(), ap, 600.0)[0].reached
+
+
+def test_route_feasibility_flags_tight_turns_depths_and_steep_legs():
+    ok = route_feasibility(ROUTE, turning_radius_m=10.0, depth_limits_m=(1.0, 100.0), max_pitch_deg=30)
+    assert ok == []
+    hairpin = np.array([[0.0, 0, 10], [100.0, 0, 10], [95.0, 5.0, 10]])
+    problems = route_feasibility(hairpin, 10.0, (1.0, 100.0), 30)
+    assert len(problems) == 1 and "waypoint 1" in problems[0] and "turning radius" in problems[0]
+    deep = ROUTE.copy()
+    deep[2, 2] = 150.0
+    problems = route_feasibility(deep, 10.0, (1.0, 100.0), 30)
+    assert any("waypoint 2 depth 150.0" in p for p in problems)
+    assert any("steeper" in p for p in problems)

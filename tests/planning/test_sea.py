@@ -1,0 +1,110 @@
+"""Sea models: safety margins, the seeded trench, gridded bathymetry (npz, NetCDF 3 and 4), errors."""
+
+import numpy as np
+import pytest
+
+from auvid.planning.bathymetry import read_grid, sea_model_from_grid
+from auvid.planning.sea import Margins, from_seabed, inflation_kernel, synthetic_trench
+from auvid.planning.search import GridPlanner
+
+
+def test_margins_on_a_flat_seabed_with_a_rock():
+    seabed = np.full((9, 9), 20.0)
+    rock_top = np.full((9, 9), np.nan)
+    rock_top[4, 4] = 10.0
+    m = from_seabed(seabed, (5.0, 5.0, 1.0), 20.0, Margins(min_depth=3.0, clearance=2.0, inflation=0.0),
+                    obstruction_top=rock_top)
+    depth = np.arange(m.shape[2]) * 1.0
+    free = ~m.blocked[0, 0]
+    # free voxels lie wholly in [min_depth, seabed - clearance] = [3, 18]
+    assert np.all(depth[free] - 0.5 >= 3.0) and np.all(depth[free] + 0.5 <= 18.0)
+    assert np.flatnonzero(free).tolist() == list(range(4, 18))  # 1 m voxels centred at 4..17 m
+    # above the rock: free down to its top minus clearance (10 - 2 = 8 m)
+    assert np.flatnonzero(~m.blocked[4, 4]).tolist() == list(range(4, 8))
+    # inflation by a vehicle size smaller than a voxel closes the 26-neighbourhood of the rock
+    m2 = from_seabed(seabed, (5.0, 5.0, 1.0), 20.0, Margins(3.0, 2.0, 1.0), obstruction_top=rock_top)
+    assert m2.blocked[3, 3, 7] and m2.blocked[5, 4, 7] and not m2.blocked[2, 4, 7]
+
+
+def test_inflation_kernel_grows_with_radius():
+    assert inflation_kernel(0.0, (1, 1, 1)).sum() == 1
+    assert inflation_kernel(0.5, (1, 1, 1)).sum() == 27
+    k = inflation_kernel(2.5, (1.0, 1.0, 1.0))
+    assert k.sum() > 27 and k[k.shape[0] // 2 + 3, k.shape[1] // 2, k.shape[2] // 2]
+    with pytest.raises(ValueError, match="inflation"):
+        Margins(inflation=-1.0)
+
+
+def test_synthetic_trench_is_seeded_and_plannable():
+    a, b = synthetic_trench(seed=3), synthetic_trench(seed=3)
+    assert np.array_equal(a.blocked, b.blocked)
+    assert not np.array_equal(a.blocked, synthetic_trench(seed=4).blocked)
+    r = GridPlanner(a.blocked, a.resolution).plan((15, 78, 3), (85, 48, 15), "lazy_theta")
+    depths = a.to_world(r.path)[:, 2]
+    assert 250 < r.length < 500 and depths.min() >= 4 and depths.max() <= 60
+
+
+def test_points_off_the_model_are_clear_errors():
+    m = synthetic_trench(shape=(20, 20, 10), resolution=(5, 5, 2))
+    with pytest.raises(ValueError, match="above the surface"):
+        m.point_index([10.0, 10.0, -1.0], "local", "plan.start")
+    with pytest.raises(ValueError, match="outside the sea model"):
+        m.point_index([1000.0, 10.0, 5.0], "local", "plan.goal")
+    with pytest.raises(ValueError, match="outside the grid"):
+        m.point_index([25, 0, 1], "grid", "plan.goal")
+    with pytest.raises(ValueError, match="CRS mismatch"):
+        m.point_index([-122.4, 47.3, 5.0], "lonlat", "plan.start")
+
+
+def test_topobathy_npz_from_matplotlib():
+    import matplotlib.cbook as cbook
+
+    path = cbook.get_sample_data("topobathy.npz", asfileobj=False)
+    lon, lat, z, _ = read_grid(path)
+    assert lon.max() <= 180 and z.min() < -1000
+    m = sea_model_from_grid(path, (4000, 4000, 100), bbox=(-125.9, 48.1, -124.5, 49.5))
+    assert m.crs == "EPSG:4326" and np.isnan(m.seabed).any() and np.nanmax(m.seabed) > 1000
+    # deep water (all neighbours > 700 m) is free at 500 m, land is blocked top to bottom
+    from scipy.ndimage import minimum_filter
+
+    deep = minimum_filter(np.nan_to_num(m.seabed, nan=0.0), size=3, mode="nearest") > 700
+    assert deep.any() and not m.blocked[deep][:, 5].any()
+    li, lj = np.argwhere(np.isnan(m.seabed))[0]
+    assert m.blocked[li, lj].all()
+    with pytest.raises(ValueError, match="CRS mismatch"):
+        sea_model_from_grid(path, (4000, 4000, 100), expected_crs="EPSG:32610")
+    with pytest.raises(ValueError, match="not inside the grid"):
+        sea_model_from_grid(path, (4000, 4000, 100), bbox=(-130, 48.1, -124.5, 49.5))
+
+
+def _gebco_arrays():
+    lat = np.linspace(47.0, 47.1, 12)
+    lon = np.linspace(-122.6, -122.4, 15)
+    elevation = -40.0 - 100.0 * np.outer(np.sin(np.linspace(0, np.pi, 12)), np.ones(15))
+    elevation[:, :3] = 5.0  # land in the west
+    return lat, lon, elevation
+
+
+def test_netcdf3_and_netcdf4_grids(tmp_path):
+    import h5py
+    from scipy.io import netcdf_file
+
+    lat, lon, elevation = _gebco_arrays()
+    nc3 = tmp_path / "gebco3.nc"
+    with netcdf_file(nc3, "w") as nc:
+        nc.createDimension("lat", lat.size)
+        nc.createDimension("lon", lon.size)
+        nc.createVariable("lat", "d", ("lat",))[:] = lat
+        nc.createVariable("lon", "d", ("lon",))[:] = lon
+        nc.createVariable("elevation", "f", ("lat", "lon"))[:] = elevation
+    nc4 = tmp_path / "gebco4.nc"
+    with h5py.File(nc4, "w") as h5:
+        h5["lat"], h5["lon"], h5["elevation"] = lat, lon, elevation.astype(np.float32)
+    models = [sea_model_from_grid(p, (200, 200, 10)) for p in (nc3, nc4)]
+    assert np.array_equal(models[0].blocked, models[1].blocked)
+    assert np.isnan(models[0].seabed[:, 0]).all() and np.nanmax(models[0].seabed) > 120
+    empty = tmp_path / "nodepth.nc"
+    with h5py.File(empty, "w") as h5:
+        h5["lat"], h5["lon"], h5["elevation"] = lat, lon, np.full_like(elevation, np.nan)
+    with pytest.raises(ValueError, match="no finite values"):
+        sea_model_from_grid(empty)

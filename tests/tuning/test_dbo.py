@@ -1,0 +1,76 @@
+"""The DBO core: group split, convergence, bounds, failed evaluations, no corner bias."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvid.tuning.dbo import DBO, group_sizes
+from auvid.tuning.functions import make_objective
+
+
+def test_group_split_matches_reference_and_scales_down():
+    assert group_sizes(30) == (6, 6, 7, 11)  # the reference's hard-coded split
+    assert group_sizes(4) == (1, 1, 1, 1)  # the paper's population: every group present
+    for pop in range(4, 80):
+        sizes = group_sizes(pop)
+        assert sum(sizes) == pop and min(sizes) >= 1
+    with pytest.raises(ValueError, match="population"):
+        group_sizes(0)
+
+
+def test_sphere_converges_far_below_random_search():
+    f, lb, ub = make_objective("F1", 10, shifted=False)
+    _, best, curve = DBO(lb, ub, pop=30, max_iter=150, seed=0).minimize(f)
+    assert best < 1e-20
+    assert all(a >= b for a, b in zip(curve, curve[1:], strict=False))  # best-so-far never worsens
+
+
+def test_population_4_runs_and_stays_in_bounds():
+    lb, ub = np.array([-1.0, 0.0, 5.0]), np.array([1.0, 2.0, 6.0])
+    seen = []
+
+    def f(x):
+        seen.append(x.copy())
+        return float(np.sum((x - (lb + ub) / 2) ** 2))
+
+    DBO(lb, ub, pop=4, max_iter=30, seed=3).minimize(f)
+    seen = np.array(seen)
+    assert len(seen) == 4 * 31
+    assert np.all(seen >= lb) and np.all(seen <= ub)
+
+
+def test_failed_evaluations_are_never_kept_as_best():
+    dbo = DBO(-np.ones(2), np.ones(2), pop=4, max_iter=5, seed=1)
+    xs = dbo.ask()
+    dbo.tell(xs, [np.nan, 3.0, np.inf, 2.0])
+    assert dbo.state.best_f == 2.0
+    while dbo.state.t <= 5:
+        xs = dbo.ask()
+        dbo.tell(xs, [np.nan] * len(xs))  # everything fails from now on
+    assert dbo.state.best_f == 2.0 and np.isfinite(dbo.state.pfit).sum() == 2
+
+
+def test_tell_checks_the_number_of_values():
+    dbo = DBO(-np.ones(2), np.ones(2), pop=4, max_iter=5, seed=1)
+    with pytest.raises(ValueError, match="expects 4 values"):
+        dbo.tell(dbo.ask(), [1.0, 2.0])
+
+
+def test_centred_coordinates_show_no_corner_bias():
+    """Optima near opposite corners of a centred box are found about equally well.
+
+    DBO's Eq. 18 pulls towards the origin; in centred coordinates that is the box centre, so a
+    corner is neither favoured nor avoided. (In [0, 1]^d the origin would be the lower corner.)
+    """
+    def median_error(opt):
+        errs = []
+        for s in range(12):
+            f = lambda x: float(np.sum((x - opt) ** 2))  # noqa: E731
+            bx, _, _ = DBO(-np.ones(4), np.ones(4), pop=4, max_iter=100, seed=s).minimize(f)
+            errs.append(np.linalg.norm(bx - opt))
+        return float(np.median(errs))
+
+    low, high = median_error(np.full(4, -0.7)), median_error(np.full(4, 0.7))
+    assert low < 0.6 and high < 0.6
+    assert 1 / 5 < low / high < 5

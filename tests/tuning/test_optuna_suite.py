@@ -1,0 +1,18 @@
+"""Optuna's own sampler test suite applied to DBOSampler."""
+
+from __future__ import annotations
+
+import pytest
+from optuna.testing.pytest_samplers import (
+    BasicSamplerTestCase,
+    RelativeSamplerTestCase,
+    SingleOnlySamplerTestCase,
+)
+
+from auvid.tuning.sampler import DBOSampler
+
+
+class TestDBOSampler(BasicSamplerTestCase, RelativeSamplerTestCase, SingleOnlySamplerTestCase):
+    @pytest.fixture
+    def sampler(self):
+        return lambda: DBOSampler(population_size=4, n_generations=10, seed=1)
