@@ -15,7 +15,6 @@ stages:
     outs:
       - ${paths.raw}
       - ${paths.truth}
-      - ${paths.raw}_csv
       - ${paths.figures}/simulate:
           cache: false
     metrics:

@@ -297,7 +297,7 @@ train:
   patience: 5
   batch_size: 128
   early_stopping_fraction: 0.15
-  envelope_margin: 0.25
+  envelope_margin: 0.5
   num_threads: 1
   tuned: data/tuned/hyperparameters.json
   baselines:
@@ -340,9 +340,10 @@ tune:
   only_sampler: null
   n_trials: 8
   population: 4
-  max_epochs: 3
-  n_jobs: 1
+  max_epochs: 2
+  n_jobs: 2
   seed: 0
+  tuned_path: null
   storage: null
   heartbeat_s: 60
   prune: true

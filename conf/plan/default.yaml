@@ -1,7 +1,7 @@
 # plan stage (src/auvid/stages/plan.py): voxel sea model + 3D A*, Theta*, Lazy Theta* (Tables 8-9).
 source: synthetic          # synthetic | enc | bathymetry
 enc_path: null             # S-57 cell (.000) when source=enc
-bathymetry_path: null      # GEBCO-style NetCDF or .npz when source=bathymetry
+bathymetry_path: null      # GEBCO-style NetCDF, .npz or geographic GeoTIFF when source=bathymetry
 crs: null                  # expected CRS of the chart/grid (e.g. EPSG:4326); null = take the source's
 planners: [astar, theta, lazy_theta]
 route_planner: lazy_theta  # whose waypoints go to data/route/ (Table 9)

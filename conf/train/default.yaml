@@ -4,7 +4,7 @@ max_epochs: 25            # cap on model.epochs for this profile (paper: 500)
 patience: 5               # early stopping on the early-stopping split
 batch_size: 128
 early_stopping_fraction: 0.15   # last 15 % of every training test
-envelope_margin: 0.25     # the plant refuses states beyond data range +- 25 % of the range
+envelope_margin: 0.5      # the plant refuses states beyond data range +- 50 % of the range
 num_threads: 1            # torch threads (2 threads thrash when the 2 cores are shared)
 tuned: data/tuned/hyperparameters.json   # written by `auvid tune`; DBO-DTCN is trained when present
 baselines: [persistence, arx, svr, rf, mechanistic]

@@ -5,10 +5,12 @@ sampler: dbo                          # the sampler whose best values feed `auvi
 only_dof: null                        # run one study only (a dvc matrix entry): e.g. u
 only_sampler: null                    # ... and e.g. dbo
 n_trials: 8                           # budget per (sampler, dof) study: COMPLETE + PRUNED + FAIL
+                                      # (8 = DBO's initial population + 1 generation of 4)
 population: 4                         # DBO population (paper: 4); generations = n_trials / population - 1
-max_epochs: 3                         # epochs per trial (null: the train config's)
-n_jobs: 1                             # parallel trials in one process (one torch thread each)
+max_epochs: 2                         # epochs per trial (null: the train config's)
+n_jobs: 2                             # parallel trials in one process (one torch thread each)
 seed: ${seed}
+tuned_path: null                      # null: train.tuned (data/tuned/hyperparameters.json)
 storage: null                         # null: sqlite:///<paths.studies>/tune.db; or an RDB URL, or journal:<file>
 heartbeat_s: 60                       # a RUNNING trial silent this long is failed (killed worker)
 prune: true                           # Lightning's Optuna pruning callback (median pruner)

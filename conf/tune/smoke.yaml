@@ -2,10 +2,11 @@
 defaults:
   - default
   - _self_
-dofs: [u, r]
+dofs: [u]
 samplers: [dbo, random]
-n_trials: 4
+n_trials: 3
 max_epochs: 1
+n_jobs: 1
 benchmark:
   functions: [F1, F9]
   shifted: [false, true]

@@ -30,7 +30,7 @@ def test_stage_writes_dataset_tables_metrics_figures_and_one_run(dataset, study_
     extra = out_manifest.extra["denoise"]
     assert extra["input"]["hash"] == raw_hash
     assert set(extra["channels"]) == {"u", "v", "w"}
-    for ch, choice in extra["channels"].items():
+    for choice in extra["channels"].values():
         assert choice["basis"] in {"haar", "sym2", "dmey"} and choice["level"] in {1, 3, 5, 7}
         assert set(choice["per_test"]) == set(manifest.names())
     for name, frame in tables.items():

@@ -108,3 +108,34 @@ def test_netcdf3_and_netcdf4_grids(tmp_path):
         h5["lat"], h5["lon"], h5["elevation"] = lat, lon, np.full_like(elevation, np.nan)
     with pytest.raises(ValueError, match="no finite values"):
         sea_model_from_grid(empty)
+
+
+def _write_geotiff(path, elevation, lon0, lat0, step, epsg=4326, model_type=2):
+    from PIL import Image, TiffImagePlugin
+
+    info = TiffImagePlugin.ImageFileDirectory_v2()
+    info[33550], info.tagtype[33550] = (step, step, 0.0), 12
+    info[33922], info.tagtype[33922] = (0.0, 0.0, 0.0, lon0, lat0, 0.0), 12
+    info[34735], info.tagtype[34735] = (1, 1, 0, 3, 1024, 0, 1, model_type, 1025, 0, 1, 1,
+                                        2048, 0, 1, epsg), 3
+    Image.fromarray(elevation.astype(np.float32)).save(path, tiffinfo=info)
+
+
+def test_geotiff_matches_the_same_grid_in_netcdf(tmp_path):
+    import h5py
+
+    lat, lon, elevation = _gebco_arrays()
+    step = lon[1] - lon[0]
+    lat = lat[0] + step * np.arange(lat.size)  # square pixels for the GeoTIFF
+    nc4 = tmp_path / "grid.nc"
+    with h5py.File(nc4, "w") as h5:
+        h5["lat"], h5["lon"], h5["elevation"] = lat, lon, elevation
+    tif = tmp_path / "grid.tif"
+    # GeoTIFF rows run north to south; the tie point is the north-west pixel's corner
+    _write_geotiff(tif, elevation[::-1], lon[0] - step / 2, lat[-1] + step / 2, step)
+    a, b = sea_model_from_grid(nc4, (200, 200, 10)), sea_model_from_grid(tif, (200, 200, 10))
+    assert np.allclose(a.seabed, b.seabed, equal_nan=True, atol=1e-3)
+    projected = tmp_path / "utm.tif"
+    _write_geotiff(projected, elevation, 500000.0, 5200000.0, 100.0, epsg=32610, model_type=1)
+    with pytest.raises(ValueError, match="CRS mismatch"):
+        sea_model_from_grid(projected)

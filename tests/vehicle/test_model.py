@@ -119,3 +119,11 @@ def test_bad_parameters_are_rejected(remus):
         VehicleParams.from_config({**data, "mass_kg": -1.0})
     with pytest.raises(ValueError, match="missing key"):
         VehicleParams.from_config({k: v for k, v in data.items() if k != "fins"})
+
+
+def test_plant_from_config_uses_the_study_settings(study_dir):
+    from auvid.config import compose
+
+    plant = PhysicsPlant.from_config(compose(["simulate.max_step_s=0.01"]))
+    assert plant.dt == pytest.approx(0.04) and plant.n_sub == 4
+    assert np.rad2deg(plant.rate) == pytest.approx(7.11 / 0.06498, rel=1e-3)  # body-length scaling

@@ -22,7 +22,8 @@ def plot_test(frame, title: str, path: Path, reference=None, dofs=None, dpi: int
     """Plot one test table (schema columns); ``reference`` (e.g. the clean truth) is drawn over it."""
     from auvid.artifacts import save_figure
 
-    fig, axes = plt.subplots(4, 3, figsize=(12, 10), constrained_layout=True)
+    fig, axes = plt.subplots(4, 3, figsize=(12, 10))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.94, wspace=0.28, hspace=0.32)
     t = column_array(frame, "t")
     for ax, (col, unit, scale) in zip(axes[:3].ravel(), _PANELS, strict=True):
         if col in frame.columns and (dofs is None or col not in "uvwpqr" or col in dofs):

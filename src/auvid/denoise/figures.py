@@ -113,6 +113,7 @@ def selection_check(table, picks, best):
                        label=f"best {b.basis} L{b.level}")
         ax.set(xscale="log", yscale="log", xlabel="MSE vs truth", ylabel="SURE estimate",
                title=ch)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
     fig.tight_layout()

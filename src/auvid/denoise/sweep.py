@@ -183,8 +183,9 @@ def capping_notes(per_test: pd.DataFrame) -> list[str]:
     capped = per_test[per_test.capped]
     for basis, rows in capped.groupby("basis", sort=False):
         tests = rows.test.unique()
+        lo, hi = rows.max_level.min(), rows.max_level.max()
         notes.append(f"{basis}: levels >= {rows.level.min()} capped at dwt_max_level "
-                     f"{rows.max_level.min()}-{rows.max_level.max()} in {len(tests)} of "
+                     f"{lo if lo == hi else f'{lo}-{hi}'} in {len(tests)} of "
                      f"{per_test.test.nunique()} tests (signal too short for deeper levels)")
     return notes
 

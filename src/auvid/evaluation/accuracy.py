@@ -49,7 +49,7 @@ def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str]):
                 rows, y_hat, _ = one_step(pred, tables[n], meta["inputs"], meta["dofs"],
                                           meta["window"])
                 out[method][n].one_step_rows, out[method][n].one_step = rows, y_hat
-        if "free-running" in modes:
+        if "free-running" in modes and method != "persistence":  # a one-step floor only
             plant = EnsemblePlant(pred, meta["inputs"], meta["window"], meta["dt"], env,
                                   meta["dofs"], method)
             arrays = [test_arrays(tables[n]) for n in names]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from auvid.data.schema import RUDDERS, STATE, column_array
-from auvid.models.features import test_windows
+from auvid.models.features import windows_of_test
 from auvid.vehicle.plant import PlantDiverged
 
 
@@ -18,7 +18,7 @@ def test_arrays(frame) -> tuple[np.ndarray, np.ndarray]:
 
 def one_step(predictor, frame, inputs, dofs, window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(k+1 rows, predicted (N, D), measured (N, D)) for every window of one test."""
-    w = test_windows(frame, inputs, dofs, window)
+    w = windows_of_test(frame, inputs, dofs, window)
     return w.k + 1, predictor.predict(w.x, w.state, w.rudders), w.nu_next
 
 
@@ -27,7 +27,8 @@ def free_run(plant, states_list: list[np.ndarray], rudders_list: list[np.ndarray
 
     Returns ``(trajectories, diverged)``: one (T_i, 12) array per test (rows before the start are
     the data; rows after a divergence are NaN) and per test the step at which the plant refused
-    to go on (None if it did not). Tests are padded to the longest with their last rudders.
+    to go on (None if it did not). A test that diverges drops out; the others go on. Tests are
+    padded to the longest with their last rudders.
     """
     W = plant.window
     T = max(len(s) for s in states_list)
@@ -39,19 +40,25 @@ def free_run(plant, states_list: list[np.ndarray], rudders_list: list[np.ndarray
     for b, s in enumerate(states_list):
         out[b, :k0 + 1] = s[:k0 + 1]
     hist_s = np.stack([s[:k0] for s in states_list])
-    hist_r = rud[:, :k0]
+    diverged: list[int | None] = [None] * B
+    alive = list(range(B))  # batch row i of the plant is test alive[i]
     try:
-        plant.reset(np.stack([s[k0] for s in states_list]), rud[:, k0], history=(hist_s, hist_r))
-        for k in range(k0, T - 1):
-            out[:, k + 1] = plant.step(rud[:, k])
+        plant.reset(np.stack([s[k0] for s in states_list]), rud[:, k0],
+                    history=(hist_s, rud[:, :k0]))
     except PlantDiverged:
-        if B == 1:
-            step = k0 + plant.steps
-            return [out[0, :len(states_list[0])]], [int(step)]
-        trajs, div = [], []
-        for s, r in zip(states_list, rudders_list, strict=True):
-            t1, d1 = free_run(plant, [s], [r])
-            trajs += t1
-            div += d1
-        return trajs, div
-    return [out[b, :len(s)] for b, s in enumerate(states_list)], [None] * B
+        return [out[b, :len(s)] for b, s in enumerate(states_list)], [k0] * B
+    k = k0
+    while k < T - 1 and alive:
+        try:
+            out[alive, k + 1] = plant.step(rud[alive, k])
+            k += 1
+        except PlantDiverged:
+            bad = set(plant.diverged_rows)
+            for i in bad:
+                if k < len(states_list[alive[i]]) - 1:
+                    diverged[alive[i]] = k
+            keep = [i for i in range(len(alive)) if i not in bad]
+            alive = [alive[i] for i in keep]
+            if alive:
+                plant.keep(keep)
+    return [out[b, :len(s)] for b, s in enumerate(states_list)], diverged

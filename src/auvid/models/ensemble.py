@@ -115,6 +115,7 @@ class EnsemblePlant:
         self._state = None
         self._past = None
         self.steps = 0
+        self.diverged_rows: list[int] = []  # batch rows that left the envelope (last raise)
 
     def features(self, state: np.ndarray, rudders: np.ndarray) -> np.ndarray:
         out = np.empty((state.shape[0], len(self._cols)))
@@ -155,6 +156,7 @@ class EnsemblePlant:
     def _check(self, state, rudders) -> None:
         if not np.all(np.isfinite(state)):
             b = int(np.argwhere(~np.isfinite(state))[0, 0])
+            self.diverged_rows = sorted({int(i) for i in np.argwhere(~np.isfinite(state))[:, 0]})
             raise PlantDiverged(f"{self.method} ensemble: state is NaN/inf at step {self.steps} "
                                 f"(batch {b}): {state[b]}")
         f = self.features(state, self._clip(rudders))[:, self._check_cols]
@@ -163,6 +165,7 @@ class EnsemblePlant:
         bad = (f < lo) | (f > hi)
         if bad.any():
             b, c = (int(v) for v in np.argwhere(bad)[0])
+            self.diverged_rows = sorted({int(i) for i in np.flatnonzero(bad.any(axis=1))})
             raise PlantDiverged(
                 f"{self.method} ensemble left its training envelope at step {self.steps} "
                 f"(batch {b}): {names[c]} = {f[b, c]:.4g} outside [{lo[c]:.4g}, {hi[c]:.4g}] "
@@ -191,6 +194,11 @@ class EnsemblePlant:
         if not np.all(np.isfinite(new)):
             self._check(new, rud)
         return new[0].copy() if self._single else new.copy()
+
+    def keep(self, rows) -> None:
+        """Go on with only these batch rows (e.g. after some of them diverged)."""
+        rows = list(rows)
+        self._state, self._past = self._state[rows], self._past[rows]
 
     @property
     def state(self) -> np.ndarray:

@@ -48,7 +48,7 @@ class Windows:
     rudders: np.ndarray  # (N, 2) the rudders at k
 
 
-def test_windows(frame, inputs: list[str], dofs: list[str], window: int, name: str = "test",
+def windows_of_test(frame, inputs: list[str], dofs: list[str], window: int, name: str = "test",
                  start: int = 0, stop: int | None = None) -> Windows:
     """All windows whose time k lies in rows [start + W - 1, stop - 1) of one test."""
     feats = np.stack([column_array(frame, c) for c in inputs], axis=1)
@@ -160,10 +160,10 @@ def split_training_tests(tables: dict, inputs: list[str], dofs: list[str], windo
     for name, frame in tables.items():
         n = len(frame)
         cut = int(round(n * (1.0 - es_fraction)))
-        fit.append(test_windows(frame, inputs, dofs, window, name, 0, cut))
-        es.append(test_windows(frame, inputs, dofs, window, name, cut - window + 1, n))
+        fit.append(windows_of_test(frame, inputs, dofs, window, name, 0, cut))
+        es.append(windows_of_test(frame, inputs, dofs, window, name, cut - window + 1, n))
     return concat(fit), concat(es)
 
 
-__all__ = ["NU", "Windows", "Scaler", "Envelope", "test_windows", "concat", "target_of",
+__all__ = ["NU", "Windows", "Scaler", "Envelope", "windows_of_test", "concat", "target_of",
            "split_training_tests", "check_inputs", "SampleError", "TARGETS", "INPUT_COLUMNS"]

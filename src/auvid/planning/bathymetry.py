@@ -1,9 +1,11 @@
 """Gridded bathymetry (elevation on a lon/lat grid, negative below sea level) -> voxel sea model.
 
 Formats: GEBCO-style NetCDF (variables ``lat``/``lon``/``elevation``; NetCDF-4 read with h5py,
-classic NetCDF-3 with scipy.io) and ``.npz`` with the same arrays or matplotlib's sample
-``topobathy.npz`` (``topo``, ``longitude``, ``latitude``). Grids are taken as WGS 84 lon/lat
-(GEBCO's CRS); longitudes 0..360 are folded to -180..180.
+classic NetCDF-3 with scipy.io), ``.npz`` with the same arrays or matplotlib's sample
+``topobathy.npz`` (``topo``, ``longitude``, ``latitude``), and single-band geographic GeoTIFF
+(read with Pillow; georeference from the GeoTIFF 1.0 tags ModelPixelScale 33550, ModelTiepoint
+33922, GeoKeyDirectory 34735, and GDAL's nodata tag 42113). NetCDF/npz grids are taken as WGS 84
+lon/lat (GEBCO's CRS); longitudes 0..360 are folded to -180..180.
 """
 
 from __future__ import annotations
@@ -26,11 +28,46 @@ def _pick(keys, kind, path):
     raise ValueError(f"{path}: no {kind} variable (looked for {', '.join(NAMES[kind])}; has {sorted(keys)})")
 
 
+GEOGRAPHIC_EPSG = {4326, 4269}
+
+
+def read_geotiff(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """(lon (n,), lat (m,), elevation (m, n), crs) of a north-up geographic GeoTIFF."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        z = np.array(im, dtype=float)
+        tags = im.tag_v2
+        scale, tie, keys = tags.get(33550), tags.get(33922), tags.get(34735)
+        nodata = tags.get(42113)
+    if scale is None or tie is None or keys is None:
+        raise ValueError(f"{path}: not a GeoTIFF (no ModelPixelScale/ModelTiepoint/GeoKeyDirectory tags)")
+    geokeys = {keys[n]: keys[n + 3] for n in range(4, 4 * (keys[3] + 1), 4)}
+    if geokeys.get(1024) != 2:  # GTModelTypeGeoKey: 2 = geographic lat/lon
+        raise ValueError(f"CRS mismatch: {path} is not in geographic lon/lat (GTModelType "
+                         f"{geokeys.get(1024)}); reproject it to EPSG:4326")
+    epsg = geokeys.get(2048, 4326)
+    if epsg not in GEOGRAPHIC_EPSG:
+        raise ValueError(f"CRS mismatch: {path} is in EPSG:{epsg}, supported {sorted(GEOGRAPHIC_EPSG)}")
+    if nodata is not None:
+        z[z == float(str(nodata).strip("\x00 "))] = np.nan
+    rows, cols = z.shape
+    offset = 0.5 if geokeys.get(1025, 1) == 1 else 0.0  # PixelIsArea: the tie point is a corner
+    lon = tie[3] + (np.arange(cols) - tie[0] + offset) * scale[0]
+    lat = tie[4] - (np.arange(rows) - tie[1] + offset) * scale[1]
+    return lon, lat, z, f"EPSG:{epsg}"
+
+
 def read_grid(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     """(lon (n,), lat (m,), elevation (m, n), is_depth) - is_depth when the variable is 'depth'."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"bathymetry file {path} does not exist")
+    if path.suffix in (".tif", ".tiff"):
+        lon, lat, z, _ = read_geotiff(path)
+        if not np.isfinite(z).any():
+            raise ValueError(f"{path}: the raster holds no finite values (no depth information)")
+        return np.where(lon > 180, lon - 360, lon), lat, z, False
     if path.suffix == ".npz":
         with np.load(path) as data:
             arrays = {k: np.asarray(data[k]) for k in data.files}
@@ -48,7 +85,7 @@ def read_grid(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, boo
             with h5py.File(path, "r") as h5:
                 arrays = {k: np.asarray(v) for k, v in h5.items() if isinstance(v, h5py.Dataset)}
     else:
-        raise ValueError(f"{path}: unsupported bathymetry format {path.suffix!r} (use .nc or .npz)")
+        raise ValueError(f"{path}: unsupported bathymetry format {path.suffix!r} (use .nc, .npz or .tif)")
     lat = arrays[_pick(arrays, "lat", path)].astype(float)
     lon = arrays[_pick(arrays, "lon", path)].astype(float)
     zname = _pick(arrays, "elevation", path)
@@ -66,8 +103,9 @@ def sea_model_from_grid(path: str | Path, resolution=(1000.0, 1000.0, 20.0),
                         expected_crs: str | None = None) -> SeaModel:
     from scipy.interpolate import RegularGridInterpolator
 
-    if expected_crs and expected_crs != CRS:
-        raise ValueError(f"CRS mismatch: bathymetry grids are read as {CRS} but plan.crs expects {expected_crs}")
+    crs = read_geotiff(Path(path))[3] if Path(path).suffix in (".tif", ".tiff") else CRS
+    if expected_crs and expected_crs != crs:
+        raise ValueError(f"CRS mismatch: {path} is in {crs} but plan.crs expects {expected_crs}")
     margins = margins or Margins()
     lon, lat, z, is_depth = read_grid(path)
     if bbox is None:
@@ -97,7 +135,7 @@ def sea_model_from_grid(path: str | Path, resolution=(1000.0, 1000.0, 20.0),
         depth_max = float(np.nanmax(seabed))
     if not np.isfinite(depth_max) or depth_max <= 0:
         raise ValueError(f"{path}: the area {list(bbox)} holds no water (no depth below sea level)")
-    model = from_seabed(seabed, (dx, dy, dz), depth_max, margins, crs=CRS,
+    model = from_seabed(seabed, (dx, dy, dz), depth_max, margins, crs=crs,
                         geo_origin=(lat_min, lon_min), source=f"bathymetry {Path(path).name}")
     model.layers["land"] = ~np.isfinite(model.seabed)
     return model

@@ -220,9 +220,10 @@ def _figures(cfg, settings, study, manifest, tables, names, channels, noisy, tru
         t, y, curves, ch, f"{test}: {ch} by basis and level ({settings.threshold} threshold)"),
         folder / "levels_per_basis.png"))
     per_basis = {}
-    for _, r in view[view.channel == ch].iterrows() if len(view) else []:
-        per_basis[f"{r.basis} L{int(r.level)}"] = denoise(y, r.basis, int(r.level),
-                                                          settings.threshold, **kw)[0]
+    if len(view):
+        for _, r in view[view.channel == ch].iterrows():
+            per_basis[f"{r.basis} L{int(r.level)}"] = denoise(y, r.basis, int(r.level),
+                                                              settings.threshold, **kw)[0]
     if per_basis:
         saved.append(save_figure(figures.bases_compare(
             t, y, x, per_basis, ch, f"{test}: {ch}, each basis at its selected level"),

@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import time
+import zlib
 from pathlib import Path
 
 from auvid.config import ConfigError
@@ -99,8 +100,9 @@ def open_study(cfg, t: dict, sampler: str, dof: str, key: str):
     url = storage_url(t.get("storage"), Path(cfg.paths.studies), f"tune-{dof}-{sampler}")
     storage = open_storage(url, heartbeat_s=t.get("heartbeat_s"))
     name = study_name(cfg, sampler, dof, key)
-    smp = make_sampler(sampler, int(t["seed"]), int(t["n_trials"]), int(t["population"]),
-                       t["distributions"])
+    # one seed per DOF (not per sampler): the DOFs' studies do not all start from the same points
+    seed = zlib.crc32(f"{t['seed']}-{dof}".encode()) % (2**31)
+    smp = make_sampler(sampler, seed, int(t["n_trials"]), int(t["population"]), t["distributions"])
     pruner = optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=1) if t["prune"] \
         else optuna.pruners.NopPruner()
     study = optuna.create_study(study_name=name, storage=storage, sampler=smp, pruner=pruner,
@@ -227,8 +229,18 @@ def run(cfg, *subcommands: str) -> None:
         collect(cfg, t)
 
 
+def _quiet_optuna() -> None:
+    import warnings
+
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # our own one line per study instead
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+
+
 def tune_studies(cfg, t: dict, worker: bool = False, objective_for=None) -> None:
     """Run the selected studies to budget; ``objective_for(dof)`` overrides the DTCN objective."""
+    _quiet_optuna()
     from auvid.tuning.hpo import counted, fail_running, optimize_to_budget
 
     if objective_for is None:  # DTCN trials: one torch thread per parallel trial
@@ -276,6 +288,7 @@ def collect(cfg, t: dict) -> None:
     from auvid.tuning.figures import hpo_convergence
     from auvid.tuning.hpo import counted, trial_rows
 
+    _quiet_optuna()
     key = config_key(cfg, t)
     hpo_rows, table5, tuned, figs = [], [], {}, []
     histories: dict[str, dict[str, list]] = {}

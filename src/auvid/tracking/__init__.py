@@ -116,23 +116,16 @@ def stage_run(cfg, stage: str, run_name: str | None = None, tags: dict[str, Any]
 
 
 def log_params_flat(params: dict[str, Any], prefix: str = "") -> None:
+    """Log a nested dict as ``a.b.c`` params (MLflow caps values at 500 characters)."""
     import mlflow
 
-    flat = {}
-    for k, v in params.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            for k2, v2 in v.items():
-                flat[f"{key}.{k2}"] = v2
-        else:
-            flat[key] = v
-    mlflow.log_params({k: str(v)[:500] for k, v in flat.items()})
+    mlflow.log_params({k: str(v)[:500] for k, v in _flatten(params, prefix).items()})
 
 
 def log_config(cfg, keys: list[str]) -> None:
     """Log the named config sections as params (flattened) and the whole config as an artifact."""
     import mlflow
-    from omegaconf import OmegaConf
+    from omegaconf import DictConfig, OmegaConf
 
     from auvid.config import to_yaml
 
@@ -140,11 +133,12 @@ def log_config(cfg, keys: list[str]) -> None:
         section = OmegaConf.select(cfg, key)
         if section is None:
             continue
-        container = OmegaConf.to_container(section, resolve=True)
-        if isinstance(container, dict):
-            log_params_flat(_flatten(container), prefix=f"{key}.")
-        else:
-            mlflow.log_param(key, str(container)[:500])
+        if isinstance(section, DictConfig):
+            log_params_flat(OmegaConf.to_container(section, resolve=True), prefix=f"{key}.")
+        else:  # a plain value (seed) or a list
+            value = OmegaConf.to_container(section, resolve=True) if OmegaConf.is_config(section) \
+                else section
+            mlflow.log_param(key, str(value)[:500])
     mlflow.log_text(to_yaml(cfg), "config.yaml")
 
 

@@ -164,7 +164,9 @@ def bwo(lb, ub, pop, max_iter, rng) -> Search:
                 elif dim <= pop / 5:  # one pair of random dimensions, updated in place
                     pairs = [(perm[0], perm[1], perm[0], perm[1])]
                 else:  # floor(dim/5) pairs of consecutive dimensions, from permuted sources
-                    pairs = [(2 * j, 2 * j + 1, perm[2 * j], perm[2 * j + 1]) for j in range(dim // 5)]
+                    # (at least one: the reference's loop is empty for 3 <= dim <= 4 and never moves)
+                    pairs = [(2 * j, 2 * j + 1, perm[2 * j], perm[2 * j + 1])
+                             for j in range(max(1, dim // 5))]
                 lead = x[r, perm[0]]
                 for t0, t1, s0, s1 in pairs:
                     new[t0] = x[i, s0] + (lead - x[i, s0]) * (1 + r1) * math.sin(2 * math.pi * r2)

@@ -125,6 +125,17 @@ class PhysicsPlant:
         self._fins: np.ndarray | None = None
         self._single = True
 
+    @classmethod
+    def from_config(cls, cfg, current_ned=None) -> PhysicsPlant:
+        """The plant the ``simulate`` stage uses: ``cfg.vehicle``, output step 1/maneuvers.sample_rate_hz,
+        RK4 step simulate.max_step_s, fin rate scaled by the manoeuvres' time-scaling rule."""
+        from auvid.vehicle.campaign import CampaignSettings
+
+        params = VehicleParams.from_config(cfg.vehicle)
+        settings = CampaignSettings.from_config(cfg.maneuvers, cfg.simulate)
+        return cls(params, dt=1.0 / settings.sample_rate_hz, max_step=settings.max_step_s,
+                   current_ned=current_ned, time_scale=settings.time_scale(params))
+
     @property
     def current_ned(self) -> np.ndarray:
         return self.model.current_ned

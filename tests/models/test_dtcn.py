@@ -1,0 +1,112 @@
+"""Shapes of every DTCN block, causality, the stacked ensemble module, and a loss that falls."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from auvid.models.dtcn import (
+    DTCN,
+    TCN,
+    BiTCN,
+    CausalConv1d,
+    DTCNConfig,
+    ResidualBlock,
+    SelfAttention,
+    StackedDTCN,
+)
+
+CFG = DTCNConfig(n_inputs=10, window=12, filters=16, neurons=8, keys=4)
+
+
+def test_causal_conv_shape_and_no_future_leak():
+    conv = CausalConv1d(3, 5, kernel_size=5, dilation=2)
+    x = torch.randn(2, 3, 20)
+    y = conv(x)
+    assert y.shape == (2, 5, 20)
+    x2 = x.clone()
+    x2[..., 15:] += 10.0  # change the future only
+    assert torch.allclose(conv(x2)[..., :15], y[..., :15])
+    assert not torch.allclose(conv(x2)[..., 15:], y[..., 15:])
+
+
+def test_residual_block_tcn_bitcn_shapes():
+    x = torch.randn(4, 10, 12)
+    assert ResidualBlock(10, 16, 5, 1, 2, 0.1)(x).shape == (4, 16, 12)
+    tcn = TCN(10, CFG)
+    assert len(tcn.blocks) == CFG.blocks
+    assert [b.net[0].dilation[0] for b in tcn.blocks] == [1, 2]  # Table 2: 2^(n-1)
+    assert tcn(x).shape == (4, 16, 12)
+    assert BiTCN(CFG)(torch.randn(4, 12, 10)).shape == (4, 12, 32)
+
+
+def test_bitcn_backward_branch_sees_the_future():
+    m = BiTCN(CFG).eval()
+    x = torch.randn(1, 12, 10)
+    x2 = x.clone()
+    x2[:, -1] += 5.0
+    y, y2 = m(x), m(x2)
+    # forward half at t=0 ignores the last sample, the backward half does not
+    assert torch.allclose(y[:, 0, :16], y2[:, 0, :16])
+    assert not torch.allclose(y[:, 0, 16:], y2[:, 0, 16:])
+
+
+def test_attention_and_dtcn_shapes():
+    h = torch.randn(3, 12, 16)
+    assert SelfAttention(16, 4)(h).shape == (3, 12, 16)
+    model = DTCN(CFG)
+    assert model(torch.randn(3, 12, 10)).shape == (3,)
+    assert model.bigru.hidden_size == CFG.neurons and model.bigru.bidirectional
+    assert model.attention.query.out_features == CFG.keys
+
+
+def test_stacked_dtcn_equals_the_models_one_by_one():
+    torch.manual_seed(1)
+    sizes = [(5, 3), (9, 7), (4, 2)]
+    models = [DTCN(DTCNConfig(10, 12, filters=16, neurons=n, keys=k)).eval() for n, k in sizes]
+    stacked = StackedDTCN(models).eval()
+    x = torch.randn(6, 12, 10)
+    with torch.no_grad():
+        ref = torch.stack([m(x) for m in models], dim=1)
+        got = stacked(x)
+    assert got.shape == (6, 3)
+    assert torch.allclose(ref, got, atol=1e-5)
+
+
+def test_stacked_refuses_mismatched_models():
+    a = DTCN(DTCNConfig(10, 12, filters=16))
+    b = DTCN(DTCNConfig(10, 8, filters=16))
+    with pytest.raises(ValueError, match="differ"):
+        StackedDTCN([a, b])
+
+
+def test_tiny_dtcn_loss_falls_on_a_synthetic_series():
+    import lightning.pytorch as pl
+
+    from auvid.models.lightning import DofDataModule, DTCNModule
+
+    pl.seed_everything(0, verbose=False)
+    t = np.arange(400) * 0.04
+    u = np.sin(0.7 * t)[:, None] * np.ones((1, 2))
+    u[:, 1] = np.cos(1.3 * t)
+    W = 8
+    idx = np.arange(W - 1, len(t) - 1)
+    x = np.stack([u[i - W + 1:i + 1] for i in idx]).astype(np.float32)
+    y = (u[idx + 1, 0] - u[idx, 0]).astype(np.float32)
+    y = (y - y.mean()) / y.std()
+    cfg = DTCNConfig(n_inputs=2, window=W, filters=8, neurons=6, keys=3, dropout=0.0)
+    module = DTCNModule(cfg, lr=3e-3, weight_decay=0.0)
+    dm = DofDataModule(x[:300], y[:300], x[300:], y[300:], batch_size=32)
+    losses = []
+
+    class Record(pl.Callback):
+        def on_train_epoch_end(self, trainer, pl_module):
+            losses.append(float(trainer.callback_metrics["train_loss"]))
+
+    trainer = pl.Trainer(max_epochs=6, logger=False, enable_checkpointing=False,
+                         enable_progress_bar=False, enable_model_summary=False,
+                         callbacks=[Record()], num_sanity_val_steps=0)
+    trainer.fit(module, datamodule=dm)
+    assert len(losses) == 6
+    assert losses[-1] < 0.5 * losses[0]
