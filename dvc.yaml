@@ -6,6 +6,7 @@ stages:
     cmd: auvid simulate --params params.yaml
     deps:
       - src/auvid/vehicle
+      - src/auvid/data
       - src/auvid/stages/simulate.py
     params:
       - seed
@@ -24,11 +25,13 @@ stages:
   denoise:
     cmd: auvid denoise --params params.yaml
     deps:
+      # the clean truth (simulated data only) is read when present, for scores; it changes
+      # only together with the raw data, so the raw data stand for both
       - ${paths.raw}
-      - ${paths.truth}
       - src/auvid/denoise
       - src/auvid/stages/denoise.py
     params:
+      - seed
       - denoise
     outs:
       - ${paths.denoised}
@@ -37,6 +40,8 @@ stages:
       - ${paths.tables}/table1_denoise_by_basis.csv:
           cache: false
       - ${paths.tables}/table_denoise_thresholds.csv:
+          cache: false
+      - ${paths.tables}/table_denoise_threshold_verdict.csv:
           cache: false
     metrics:
       - ${paths.metrics}/denoise.json:
@@ -133,7 +138,6 @@ stages:
     deps:
       - ${paths.models}
       - ${paths.denoised}
-      - ${paths.truth}
       - src/auvid/evaluation
       - src/auvid/stages/evaluate.py
     params:

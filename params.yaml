@@ -256,6 +256,7 @@ denoise:
   - hard
   - soft
   - improved
+  paper_test: hzz_20_20
   figure_test: null
   figure_channel: u
   figures: true
@@ -293,8 +294,9 @@ train:
   - p
   - q
   - r
-  max_epochs: 25
-  patience: 5
+  max_epochs: 12
+  patience: 4
+  window_stride: 2
   batch_size: 128
   early_stopping_fraction: 0.15
   envelope_margin: 0.5
@@ -511,8 +513,11 @@ follow:
   require_learned: false
   learned_method: dbo-dtcn
   guidance:
-  - los
-  - ilos
+    learned:
+    - los
+    physics:
+    - los
+    - ilos
   currents:
     speeds_kn:
     - 0.0

@@ -8,10 +8,12 @@ alpha: 2.0                     # Eq. 4 adjustment parameters (paper: 2 and 0.5)
 gamma: 0.5
 level_dependent: false         # true: sigma and lambda per level instead of the universal one
 selection: sure                # sure | gcv (truth-free rules) | fixed (use denoise.fixed)
-fixed: {basis: dmey, level: 10}  # the paper's choice, used when selection=fixed
+fixed: {basis: dmey, level: 10}  # the paper's choice: used when selection=fixed, and where
+                               # the threshold functions are compared as in the paper
 probes: 2                      # Monte Carlo probes for the denoiser's divergence (SURE/GCV)
 split: train                   # tests the sweep and the selection use (null: all); all are denoised
-compare_thresholds: [hard, soft, improved]  # compared at each channel's pick
+compare_thresholds: [hard, soft, improved]  # compared at each channel's pick and at fixed
+paper_test: hzz_20_20          # test the paper compares them on (Fig. 1b; null: pooled only)
 figure_test: null              # test shown in the figures (null: the first hzz test of the split)
 figure_channel: u
 figures: true                  # false: skip the figures (tables, metrics, dataset only)

@@ -3,7 +3,11 @@
 plants: [learned, physics]   # learned = identified ensemble from paths.models (skipped when absent)
 require_learned: false       # true: a missing ensemble is an error instead of a skip
 learned_method: dbo-dtcn     # dbo-dtcn | dtcn
-guidance: [los, ilos]        # los = pure LOS (the paper), ilos = integral LOS (Borhaug et al. 2008)
+# guidance variants per plant: los = pure LOS (the paper), ilos = integral LOS (Borhaug et al. 2008).
+# The learned plant costs ~10x the physics plant per step, so it sails the paper's LOS only.
+guidance:
+  learned: [los]
+  physics: [los, ilos]
 currents:
   speeds_kn: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]   # paper Sec. 6.2.4
   direction_deg: 135.0       # paper Sec. 6.2.4

@@ -5,6 +5,9 @@ defaults:
   - _self_
 los:
   mode: enclosure
+guidance:
+  learned: [los, ilos]
+  physics: [los, ilos]
 initial:
   velocity_ratio: [1.0, 0.75, 0.0]
 time_limit_factor: 3.0

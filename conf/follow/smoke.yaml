@@ -2,7 +2,9 @@
 defaults:
   - default
   - _self_
-guidance: [los]
+guidance:
+  learned: [los]
+  physics: [los]
 currents:
   speeds_kn: [0.0, 0.5]
 time_limit_s: 30.0

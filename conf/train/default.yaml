@@ -1,7 +1,8 @@
 # train stage settings (see src/auvid/stages/train.py)
 dofs: [u, v, w, p, q, r]
-max_epochs: 25            # cap on model.epochs for this profile (paper: 500)
-patience: 5               # early stopping on the early-stopping split
+max_epochs: 12            # cap on model.epochs for this profile (paper: 500)
+patience: 4               # early stopping on the early-stopping split
+window_stride: 2          # train on every 2nd fit window (the 2-core budget; paper profile: 1)
 batch_size: 128
 early_stopping_fraction: 0.15   # last 15 % of every training test
 envelope_margin: 0.5      # the plant refuses states beyond data range +- 50 % of the range

@@ -3,6 +3,7 @@ defaults:
   - default
   - _self_
 max_epochs: 500
+window_stride: 1
 patience: 30
 svr:
   max_samples: 6000

@@ -3,6 +3,7 @@ defaults:
   - default
   - _self_
 max_epochs: 2
+window_stride: 8
 patience: 1
 batch_size: 256
 svr:

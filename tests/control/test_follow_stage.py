@@ -27,7 +27,7 @@ def test_stage_follows_the_route_and_writes_everything(study_dir):
     import mlflow
 
     write_route(study_dir)
-    cfg = compose(["study=smoke", "follow.plants=[physics]", "follow.guidance=[los,ilos]",
+    cfg = compose(["study=smoke", "follow.plants=[physics]", "follow.guidance.physics=[los,ilos]",
                    "follow.time_limit_s=60"])
     follow.run(cfg)
     errors = pd.read_csv(study_dir / "reports/tables/following_errors.csv")

@@ -51,6 +51,12 @@ def test_stage_writes_dataset_tables_metrics_figures_and_one_run(dataset, study_
         m = metrics["channels"][ch]
         assert m["basis"] == extra["channels"][ch]["basis"] and m["gap_db"] >= 0
         assert {"snr_truth_hard", "snr_truth_soft", "snr_truth_improved"} <= set(m)
+        assert m["threshold_winner_vs_truth"] in {"hard", "soft", "improved"}
+        best_other = max(m["snr_truth_hard"], m["snr_truth_soft"])
+        assert m["improved_margin_db_vs_truth"] == pytest.approx(m["snr_truth_improved"] - best_other)
+    verdict = pd.read_csv(study_dir / "reports" / "tables" / "table_denoise_threshold_verdict.csv")
+    assert set(verdict["where"]) == {"pick", "paper"}  # the tiny dataset has no hzz_20_20
+    assert set(verdict.against) == {"truth", "noisy"} and set(verdict.channel) == {"u", "v", "w"}
     figs = {p.name for p in (study_dir / "reports" / "figures" / "denoise").iterdir()}
     assert {"threshold_functions.png", "threshold_compare.png", "levels_per_basis.png",
             "bases_compare.png", "selection.png"} <= figs
@@ -69,7 +75,8 @@ def test_stage_without_truth_still_selects(dataset, study_dir, shared_mlflow):
 
     shutil.rmtree(study_dir / "data" / "truth")
     assert main(["denoise", *FAST, "denoise.bases=[sym2]", "denoise.figures=false"]) == 0
-    assert not (study_dir / "reports" / "figures").exists()
+    figures = study_dir / "reports" / "figures" / "denoise"
+    assert figures.is_dir() and not any(figures.iterdir())  # the DVC out exists, but empty
     metrics = json.loads((study_dir / "reports" / "metrics" / "denoise.json").read_text())
     assert "gap_db" not in metrics["channels"]["u"] and metrics["channels"]["u"]["basis"] == "sym2"
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from auvid.denoise import scores
-from auvid.denoise.pipeline import check_channels, run_study
+from auvid.denoise.pipeline import check_channels, run_study, threshold_verdict
 from auvid.denoise.sweep import SweepSettings, best_by_truth, capping_notes, pool, select, sweep
 from auvid.denoise.synthetic import zigzag_channels
 
@@ -106,7 +106,7 @@ def test_fixed_rule_and_threshold_comparison(data):
                       fixed=("dmey", 10))
     assert {c.basis for c in study.choices.values()} == {"dmey"}
     assert set(study.thresholds.threshold) == {"hard", "soft", "improved"}
-    assert (study.thresholds.basis == "dmey").all()
+    assert (study.thresholds.basis == "dmey").all() and set(study.thresholds["where"]) == {"pick"}
     with pytest.raises(ValueError, match="unknown selection rule"):
         select(study.table, "max_snr")
 
@@ -118,3 +118,36 @@ def test_bad_settings_are_errors():
         SweepSettings(levels=[0, 1])
     with pytest.raises(ValueError, match="boundary mode"):
         SweepSettings(mode="bogus")
+
+
+def test_thresholds_are_compared_with_one_lambda_at_the_pick_and_where_the_paper_does(data):
+    noisy, truth = data
+    study = run_study(noisy, ["u", "v"], SweepSettings(bases=["haar", "sym2"], levels=[2, 4],
+                                                       probes=1), truth, rule="sure",
+                      paper=("dmey", 10), paper_test="t1")
+    t = study.thresholds
+    assert set(t["where"]) == {"pick", "paper", "paper_test"}
+    for (where, ch), g in t.groupby(["where", "channel"]):
+        assert sorted(g.threshold) == ["hard", "improved", "soft"]
+        # only the function differs: one basis, level and threshold value per site and channel
+        assert g.basis.nunique() == 1 and g.level.nunique() == 1 and g["lambda"].nunique() == 1
+        assert (g.n_tests == (1 if where == "paper_test" else len(noisy))).all()
+        if where == "pick":
+            assert g.basis.iloc[0] == study.choices[ch].basis
+    v = study.verdict
+    assert len(v) == 3 * 2 * 2  # sites x channels x (against truth, against noisy)
+    for _, row in v.iterrows():
+        by = {n: row[f"snr_{n}"] for n in ("hard", "soft", "improved")}
+        assert row.winner == max(by, key=by.get)
+        assert row.improved_margin_db == pytest.approx(by["improved"] - max(by["hard"], by["soft"]))
+        assert row.improved_beats_both == (row.winner == "improved")
+        col = "snr_truth" if row.against == "truth" else "snr"
+        g = t[(t["where"] == row["where"]) & (t.channel == row.channel)]
+        assert dict(zip(g.threshold, g[col], strict=True)) == pytest.approx(by)
+
+
+def test_threshold_verdict_without_truth_judges_against_the_noisy_signal_only(data):
+    noisy, _ = data
+    study = run_study(noisy, ["u"], SweepSettings(bases=["sym2"], levels=[3], probes=1), None)
+    assert set(study.verdict.against) == {"noisy"} and len(study.verdict) == 1
+    assert threshold_verdict(study.thresholds.iloc[0:0]).empty

@@ -20,11 +20,11 @@ def _one_torch_thread():
 @pytest.fixture(scope="session")
 def tiny_tables(repo_root):
     """(manifest, tables) of 10 short tests (7 train, 3 validation) from the Fossen model."""
+    import os
+
     from synthetic import simulate_tests
 
     from auvid.config import compose
-
-    import os
 
     cwd = os.getcwd()
     os.chdir(repo_root)
@@ -45,9 +45,3 @@ def tiny_study(study_dir, tiny_tables):
         write_dataset(study_dir / folder, manifest, tables)
     return study_dir
 
-
-def tiny_cfg(extra=()):
-    from auvid.config import compose
-
-    return compose(["study=smoke", "train.max_epochs=2", "model.window=6", "model.filters=8",
-                    "model.neurons=6", "model.keys=3", *extra])

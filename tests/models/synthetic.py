@@ -81,3 +81,10 @@ def write_synthetic(folder, vehicle_cfg, **kw):
     manifest, tables = simulate_tests(vehicle_cfg, **kw)
     write_dataset(folder, manifest, tables)
     return manifest, tables
+
+
+def tiny_cfg(extra=()):
+    from auvid.config import compose
+
+    return compose(["study=smoke", "train.max_epochs=2", "model.window=6", "model.filters=8",
+                    "model.neurons=6", "model.keys=3", *extra])

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import tiny_cfg
+from synthetic import tiny_cfg
 
 FAST = ["train.baselines=[persistence,arx,mechanistic]", "evaluate.figures=false",
         "evaluate.methods=[dbo-dtcn,dtcn,persistence,arx,mechanistic]"]
@@ -19,7 +19,7 @@ def test_train_then_evaluate(tiny_study):
     from auvid.models.ensemble import load_ensemble
     from auvid.stages import evaluate, train
 
-    cfg = tiny_cfg(FAST)
+    cfg = tiny_cfg([*FAST, "train.max_epochs=1"])
     with pytest.warns(UserWarning, match="no DBO-DTCN"):
         train.run(cfg)
     meta = json.loads((tiny_study / "models" / "manifest.json").read_text())
@@ -56,6 +56,7 @@ def test_train_then_evaluate(tiny_study):
     assert metrics["main_method"] == "dtcn" and "dbo-dtcn" in metrics["not_trained"]
 
 
+@pytest.mark.slow
 def test_tuned_values_train_the_dbo_dtcn(tiny_study):
     from auvid.stages import train
 

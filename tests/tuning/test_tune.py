@@ -66,8 +66,8 @@ def test_studies_reach_budget_resume_idle_and_collect(study_dir):
     children = client.search_runs([exp.experiment_id], f"tags.mlflow.parentRunId = '{p.info.run_id}'")
     assert len(children) == 4 and all("lr" in c.data.params for c in children)
     steps = client.get_metric_history(p.info.run_id, "best_value")
-    assert [m.step for m in steps] == sorted(m.step for m in steps)
-    assert steps[-1].value == pytest.approx(best_u.best_value)
+    assert sorted(m.step for m in steps) == [0, 1, 2, 3]  # step = trial number (any finish order)
+    assert min(m.value for m in steps) == pytest.approx(best_u.best_value)
 
 
 def test_sigkill_mid_study_then_resume_loses_and_repeats_nothing(study_dir):

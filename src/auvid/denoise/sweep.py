@@ -14,7 +14,13 @@ boundary mode.
 
 Known limit: SURE assumes white noise. Low-frequency (coloured) sensor noise looks like signal to
 it (and to GCV and cross-validation alike), so the rule then keeps more than the truth-optimal
-combination would. "Max SNR against the noisy signal" (the
+combination would. Measured on the default simulated training set (Gauss-Markov std 0.01, 0.006,
+0.006 m/s on u, v, w, tau 2 s, beside the white noise), the pick misses the best combination by
+truth by 1.47, 0.86, 1.31 dB, and SURE's error estimate at the pick is 33 %, 23 %, 30 % of the true
+one (the rest is the coloured noise it cannot see); on the same truth with the white noise alone
+the gap is 0.00, 0.01, 0.05 dB. A level-wise SURE (noise variance from each level's MAD,
+Johnstone & Silverman 1997) did not close it (1.40, 1.06, 1.35 dB): at the coarse levels where
+the coloured noise lives the MAD measures the manoeuvre as well. "Max SNR against the noisy signal" (the
 paper's column) cannot select: it always prefers removing the least. GCV (no noise level needed)
 is offered as the alternative rule.
 """

@@ -74,6 +74,17 @@ def improved(w, lam, alpha: float = ALPHA, gamma: float = GAMMA, rate: float = R
     change with the units of the signal; normalised, the curve is the same for every channel and
     reduces to the printed exponents for ``lam = 1`` (the threshold-curve figure, Figure 1a).
 
+    The other reading of the upper branch, ``|w| - lam / (1 + alpha * gamma ** (u**2 - 1))`` (the
+    whole ``1 + alpha * gamma**...`` as the denominator), meets the lower branch at the same point
+    and is odd as well, but tends to the soft threshold ``|w| - lam`` for ``|w| >> lam``. It is not
+    used: (a) the lower branch prints ``alpha / (1 + alpha) x e**...``, a fraction followed by
+    ``x``, and the upper branch read the same way is ``lam / (1 + alpha) x gamma**...``; (b) the
+    paper introduces the function to avoid the soft threshold's deviation from the data (Section
+    2.1), which that reading keeps for large coefficients; (c) measured, it is not better: on the
+    default simulated training set (``auvid simulate``) it beats both hard and soft in truth SNR in
+    3/19/4 % (u/v/w) of the 70 basis x level combinations against 7/27/16 % for this reading, and
+    at the stage's pick both readings give the same SNR within 0.01 dB.
+
     Consequences: odd symmetry (``w_hat(-w) = -w_hat(w)``); continuous at ``|w| = lam``;
     ``w_hat - w -> 0`` for ``|w| >> lam`` because ``0 < gamma < 1`` (no soft-threshold bias, like the
     hard threshold there); below the threshold coefficients decay smoothly to

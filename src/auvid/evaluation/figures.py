@@ -87,17 +87,16 @@ def smape_bars(summary, mode: str, dofs: list[str], folder: Path) -> Path:
     return save_figure(fig, folder / f"smape_stacked_{mode}.png")
 
 
-def error_violins(tables: dict, preds: dict, dof: str, folder: Path) -> Path:
+def error_violins(tables: dict, preds: dict, dof: str, dofs: list[str], folder: Path) -> Path:
     """Figure 18: distribution of the one-step error of one DOF per method and test."""
     fig, axes = plt.subplots(1, len(tables), figsize=(5 * len(tables), 4), squeeze=False)
-    j = None
+    j = list(dofs).index(dof)  # one-step columns follow the models' DOF order
     for ax, (n, frame) in zip(axes[0], tables.items(), strict=True):
         data, labels = [], []
         for method, per_test in preds.items():
             p = per_test[n]
             if p.one_step is None:
                 continue
-            j = STATE.index(dof)
             err = p.one_step[:, j] - frame[dof].to_numpy(dtype=float)[p.one_step_rows]
             data.append(err)
             labels.append(method)

@@ -73,6 +73,15 @@ def concat(parts: list[Windows]) -> Windows:
                      for f in ("x", "nu_now", "nu_next", "test", "k", "state", "rudders")))
 
 
+def every_nth(w: Windows, stride: int) -> Windows:
+    """Every ``stride``-th sample (neighbouring windows at 25 Hz are nearly the same sample)."""
+    if stride < 1:
+        raise SampleError(f"train.window_stride={stride} must be >= 1")
+    sl = slice(None, None, stride)
+    return Windows(*(getattr(w, f)[sl] for f in ("x", "nu_now", "nu_next", "test", "k", "state",
+                                                  "rudders")))
+
+
 def target_of(w: Windows, target: str) -> np.ndarray:
     """(N, D) physical target: increment nu_{k+1} - nu_k, or the next value nu_{k+1}."""
     if target == "increment":

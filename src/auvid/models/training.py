@@ -27,6 +27,7 @@ from auvid.models.features import (
     Scaler,
     Windows,
     check_inputs,
+    every_nth,
     split_training_tests,
     target_of,
 )
@@ -97,6 +98,7 @@ def prepare_dof_data(cfg, dof: str) -> DofData:
         raise SampleError(f"model.window={window} must be >= 1")
     fit, es = split_training_tests(tables, inputs, dofs, window,
                                    float(cfg.train.early_stopping_fraction))
+    fit = every_nth(fit, int(cfg.train.get("window_stride", 1)))
     y_fit_all, y_es_all = target_of(fit, target), target_of(es, target)
     scaler = Scaler.fit(fit.x, y_fit_all)
     i = dofs.index(dof)

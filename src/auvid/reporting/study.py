@@ -83,7 +83,7 @@ SECTIONS = [
             "Best validation RMSE per sampler and DOF at equal trial budgets."),
     Section("Optimisers on benchmark functions (Figure 9)", "sampler_benchmark.csv",
             "Final best values over seeds at equal evaluation budgets, with rank tests.",
-            figures=["tuning/*bench*.png"]),
+            figures=["benchmark/*.png"]),
     Section("Identification accuracy (Table 6)", "table6_accuracy.csv",
             "RMSE, R2 and SMAPE on the three validation manoeuvres, averaged over them, one-step-ahead "
             "and free-running.",

@@ -99,7 +99,7 @@ def run(cfg, *subcommands: str) -> None:
         reduced = b.get("reduced") or {}
         table["note"] = [
             f"reduced: {reduced[o]}" if o in reduced else "" for o in table["optimiser"]]
-        tables, figures = Path(cfg.paths.tables), Path(cfg.paths.figures) / "tuning"
+        tables, figures = Path(cfg.paths.tables), Path(cfg.paths.figures) / "benchmark"
         csv = write_csv(tables / "sampler_benchmark.csv", table)
         figs = []
         for dim in sorted({r.dim for r in results}):

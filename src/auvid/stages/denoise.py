@@ -106,8 +106,14 @@ def run(cfg, *subcommands: str) -> None:
 
         log_config(cfg, ["denoise", "paths"])
         start = time.perf_counter()
+        paper = (str(cfg.denoise.fixed.basis), int(cfg.denoise.fixed.level))
+        paper_test = OmegaConf.select(cfg, "denoise.paper_test", default=None)
+        if paper_test is not None and paper_test not in noisy:
+            print(f"[denoise] warning: denoise.paper_test={paper_test!r} is not a swept test; "
+                  "the thresholds are compared on the pooled tests only")
         study = run_study(noisy, channels, settings, truth, rule, fixed,
-                          tuple(cfg.denoise.compare_thresholds))
+                          tuple(cfg.denoise.compare_thresholds), paper=paper,
+                          paper_test=paper_test)
         sweep_s = time.perf_counter() - start
         for note in capping_notes(study.per_test):
             print(f"[denoise] warning: {note}")
@@ -137,13 +143,17 @@ def run(cfg, *subcommands: str) -> None:
             if settings.probes else study.table.iloc[0:0]
         view_path = write_csv(Path(paths.tables) / "table1_denoise_by_basis.csv", view)
         thr_path = write_csv(Path(paths.tables) / "table_denoise_thresholds.csv", study.thresholds)
+        verdict_path = write_csv(Path(paths.tables) / "table_denoise_threshold_verdict.csv",
+                                 study.verdict)
         metrics = _metrics(study, channels, rule, input_hash, len(names), sweep_s)
         metrics_path = write_json(Path(paths.metrics) / "denoise.json", metrics)
+        (Path(paths.figures) / STAGE).mkdir(parents=True, exist_ok=True)  # a DVC out, even if empty
         fig_paths = _figures(cfg, settings, study, manifest, tables, names, channels, noisy_all,
                              truth_all, view) if cfg.denoise.figures else []
 
         log_table(study.table, "table1_denoise.csv")
         log_table(study.thresholds, "table_denoise_thresholds.csv")
+        log_table(study.verdict, "table_denoise_threshold_verdict.csv")
         log_files([view_path, metrics_path])
         log_files(fig_paths, "figures")
         mlflow.log_metric("sweep_wall_s", sweep_s)
@@ -158,8 +168,16 @@ def run(cfg, *subcommands: str) -> None:
         gap = f", best by truth {m['best_basis']}/L{m['best_level']}, gap {m['gap_db']:.2f} dB" \
             if "gap_db" in m else ""
         print(f"[denoise] {ch}: {c.basis} level {c.level} ({rule}){gap}")
+    for _, v in study.verdict.iterrows():
+        scores = ", ".join(f"{name} {v[f'snr_{name}']:.2f}" for name in
+                           cfg.denoise.compare_thresholds if f"snr_{name}" in v)
+        margin = f", improved - best other {v.improved_margin_db:+.2f} dB" \
+            if "improved_margin_db" in v else ""
+        print(f"[denoise] thresholds at {v['where']} ({v.basis} L{v.levels_used}, {v.n_tests} tests) "
+              f"{v.channel}, SNR vs {v.against}: {scores} dB -> {v.winner} wins{margin}")
     print(f"[denoise] wrote {paths.denoised} ({len(out_tables)} tests), {table_path}, "
-          f"{thr_path}, {metrics_path}, {len(fig_paths)} figures under {Path(paths.figures) / STAGE}")
+          f"{thr_path}, {verdict_path}, {metrics_path}, {len(fig_paths)} figures under "
+          f"{Path(paths.figures) / STAGE}")
 
 
 def _metrics(study, channels, rule, input_hash, n_tests, sweep_s) -> dict:
@@ -179,10 +197,17 @@ def _metrics(study, channels, rule, input_hash, n_tests, sweep_s) -> dict:
             m |= {"best_basis": str(b.basis), "best_level": int(b.level),
                   "best_snr_truth": float(b.snr_truth),
                   "gap_db": float(b.snr_truth - r.snr_truth)}
-        thr = study.thresholds[study.thresholds.channel == ch]
+        thr = study.thresholds[(study.thresholds.channel == ch)
+                               & (study.thresholds["where"] == "pick")]
         for _, t in thr.iterrows():
             if np.isfinite(t.snr_truth):
                 m[f"snr_truth_{t.threshold}"] = float(t.snr_truth)
+        if len(study.verdict):  # at the pick, and where the paper compares (dmey L10, 20/20 HZZ)
+            for _, v in study.verdict[study.verdict.channel == ch].iterrows():
+                key = f"_vs_{v.against}" + ("" if v["where"] == "pick" else f"_{v['where']}")
+                m[f"threshold_winner{key}"] = str(v.winner)
+                if "improved_margin_db" in v:
+                    m[f"improved_margin_db{key}"] = float(v.improved_margin_db)
         out["channels"][ch] = m
     return out
 

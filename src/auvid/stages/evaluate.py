@@ -73,7 +73,7 @@ def run(cfg, *subcommands) -> None:
             figures.append(fg.smape_bars(summary[summary["mode"] != "-"], mode, meta["dofs"],
                                          fdir))
         if "one-step" in modes:
-            figures.append(fg.error_violins(tables, preds, "u", fdir))
+            figures.append(fg.error_violins(tables, preds, "u", meta["dofs"], fdir))
         if "free-running" in modes:
             figures.append(fg.roll_rate_errors(tables, preds, fdir))
     with tracking.stage_run(cfg, "evaluate", tags={"data_hash": meta["data_hash"],

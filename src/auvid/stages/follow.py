@@ -3,7 +3,7 @@
 Reads the route (``cfg.paths.route/waypoints.csv``), builds the physics plant (always: it measures
 the fin signs and the turning radius, and is the comparison plant) and the identified ensemble from
 ``cfg.paths.models`` (skipped with a note when no models exist, unless ``follow.require_learned``),
-runs every (plant, guidance variant) over the current speeds as one batch, and writes:
+runs every (plant, guidance variant of ``follow.guidance.<plant>``) over the current speeds as one batch, and writes:
 
 * ``follow.output_dir/<plant>_<guidance>_<speed>kn.parquet`` - time series (states, rudders, e_y, e_z);
 * ``paths.tables/following_errors.csv`` - RMS/max e_y, e_z, time to goal, reached, status per run;
@@ -116,10 +116,12 @@ def _check_cfg(f) -> None:
     bad = [p for p in f.plants if p not in PLANTS]
     if bad or not len(f.plants):
         raise ConfigError(f"follow.plants must be a non-empty subset of {list(PLANTS)}, got {list(f.plants)}")
-    bad = [g for g in f.guidance if g not in GUIDANCE]
-    if bad or not len(f.guidance):
-        raise ConfigError(f"follow.guidance must be a non-empty subset of {list(GUIDANCE)}, got "
-                          f"{list(f.guidance)}")
+    for plant in f.plants:
+        variants = list(f.guidance.get(plant) or [])
+        bad = [g for g in variants if g not in GUIDANCE]
+        if bad or not variants:
+            raise ConfigError(f"follow.guidance.{plant} must be a non-empty subset of "
+                              f"{list(GUIDANCE)}, got {variants}")
     speeds = list(f.currents.speeds_kn)
     if not speeds or any(not np.isfinite(s) or s < 0 for s in speeds):
         raise ConfigError(f"follow.currents.speeds_kn must be non-negative knots, got {speeds}")
@@ -222,7 +224,7 @@ def run(cfg, *subcommands: str) -> None:
         results = {}  # (plant, guidance) -> list of runs, one per current
         walls = {}
         for pname, plant in plants.items():
-            for gname in f.guidance:
+            for gname in f.guidance[pname]:
                 los = LOSParams(**(los_kw | {"integral": GUIDANCE[gname]}))
                 start = time.perf_counter()
                 runs = follow_route(plant, waypoints, state0, currents, los, autopilot, time_limit)

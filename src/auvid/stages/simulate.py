@@ -102,6 +102,7 @@ def run(cfg, *subcommands: str) -> None:
                     frame.to_csv(staging / f"{name}.csv", index=False)
             print(f"[simulate] CSV copies in {cfg.paths.raw}_csv/")
         figures = []
+        (Path(cfg.paths.figures) / "simulate").mkdir(parents=True, exist_ok=True)  # a DVC out
         if sim.get("figures", True):
             from auvid.data.figures import plot_test
 
