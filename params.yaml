@@ -314,8 +314,8 @@ train:
     epsilon: 0.01
     history: 3
   rf:
-    n_estimators: 60
-    max_depth: 14
+    n_estimators: 30
+    max_depth: 12
     min_samples_leaf: 2
   arx:
     alpha: 0.001
@@ -382,8 +382,8 @@ tune:
     - true
     seeds: 20
     seed0: 0
-    budget: 120
-    population: 30
+    budget: 60
+    population: 12
     optimisers:
     - dbo
     - pso
@@ -397,15 +397,8 @@ tune:
     - random
     - tpe
     - cmaes
-    - gp
     - dbo-sampler
-    reduced:
-      gp:
-        budget: 40
-        functions:
-        - F1
-        - F5
-        - F9
+    reduced: {}
     n_jobs: 2
 evaluate:
   methods:

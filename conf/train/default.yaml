@@ -15,8 +15,8 @@ svr:
   epsilon: 0.01           # in target standard deviations
   history: 3              # last samples of the window given to SVR/RF/ARX (flattened)
 rf:
-  n_estimators: 60
-  max_depth: 14
+  n_estimators: 30
+  max_depth: 12
   min_samples_leaf: 2
 arx:
   alpha: 1.0e-3           # ridge penalty (scaled inputs)

@@ -26,9 +26,10 @@ benchmark:
   shifted: [false, true]
   seeds: 20                           # the same seed list (seed0 .. seed0+seeds-1) for every optimiser
   seed0: 0
-  budget: 120                         # function evaluations per run, equal for all but `reduced`
-  population: 30                      # swarm population (capped at budget/4)
-  optimisers: [dbo, pso, woa, gwo, ssa, hho, rime, bwo, de, random, tpe, cmaes, gp, dbo-sampler]
-  reduced:                            # Optuna's GP sampler costs ~0.1 s per trial: smaller budget
-    gp: {budget: 40, functions: [F1, F5, F9]}
+  budget: 60                          # function evaluations per run, equal for all but `reduced`
+  population: 12                      # swarm population (capped at budget/4)
+  # Optuna's GP sampler costs 0.5-3 s per trial on this machine (no greenlet): it is left out of
+  # the default profile and runs in `paper` with a reduced budget (see the table's note column).
+  optimisers: [dbo, pso, woa, gwo, ssa, hho, rime, bwo, de, random, tpe, cmaes, dbo-sampler]
+  reduced: {}
   n_jobs: 2

@@ -9,5 +9,7 @@ n_jobs: 2
 benchmark:
   dims: [4, 30]
   budget: 3000
+  optimisers: [dbo, pso, woa, gwo, ssa, hho, rime, bwo, de, random, tpe, cmaes, gp, dbo-sampler]
+  population: 30
   reduced:
     gp: {budget: 200, functions: [F1, F5, F9], dims: [4]}

@@ -62,6 +62,6 @@ def test_benchmark_stage_writes_table_metrics_and_figures(study_dir):
     assert len(table) == 2 * 2 * 3 and (table.budget == 24).all() and (table.seeds == 2).all()
     metrics = json.loads(Path("reports/metrics/sampler_benchmark.json").read_text())
     assert set(metrics["mean_rank"]) == {"dbo", "random", "woa"}
-    assert Path("reports/figures/tuning/benchmark_d4_shifted.png").stat().st_size > 0
+    assert Path("reports/figures/benchmark/benchmark_d4_shifted.png").stat().st_size > 0
     with pytest.raises(ConfigError, match="unknown optimiser"):
         benchmark_samplers.run(compose(["tune.benchmark.optimisers=[dbo,mealpy]"]))

@@ -18,7 +18,7 @@ from optuna.trial import TrialState
 
 from auvid.config import ConfigError, compose
 from auvid.stages import tune
-from auvid.tuning.hpo import counted, open_storage, wait_for
+from auvid.tuning.hpo import OVER_BUDGET, counted, open_storage, wait_for
 
 HERE = Path(__file__).parent
 BASE = ["tune.dofs=[u,v]", "tune.samplers=[dbo,random]", "tune.n_trials=4", "tune.heartbeat_s=1"]
@@ -104,7 +104,8 @@ def test_sigkill_mid_study_then_resume_loses_and_repeats_nothing(study_dir):
     assert all(x.state != TrialState.RUNNING for x in after)
     for number, (params, value) in before.items():  # finished trials untouched, not rerun
         assert (after[number].params, after[number].value) == (params, value)
-    assert len(after) - len(before) == 10 - len(before)
+    # a trial started past the budget (the orphans were counted only once failed) is flagged
+    assert len([x for x in after if not x.user_attrs.get(OVER_BUDGET)]) == 10
     del t
 
 

@@ -77,9 +77,11 @@ def accuracy_table(preds: dict, tables: dict, dofs: list[str], window: int,
                 for d in dofs:
                     y = frame[d].to_numpy(dtype=float)[sl]
                     y_hat = p.free[sl, STATE.index(d)]
-                    ok = np.isfinite(y_hat).all()
-                    sc = scores(y, y_hat) if ok else {"rmse": np.nan, "r2": np.nan,
-                                                      "smape": np.nan}
+                    # after a divergence only the simulated prefix is scored (diverged_step
+                    # says where it ended)
+                    ok = np.isfinite(y_hat)
+                    sc = scores(y[ok], y_hat[ok]) if ok.sum() >= 2 else {
+                        "rmse": np.nan, "r2": np.nan, "smape": np.nan}
                     rows.append({"method": method, "mode": "free-running", "test": n, "dof": d,
                                  **sc, "moves": moves[(n, d)], "reference": reference,
                                  "diverged_step": p.diverged_step})

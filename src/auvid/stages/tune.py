@@ -80,7 +80,8 @@ def config_key(cfg, t: dict) -> str:
         data = dir_hash(dataset_folder(cfg))
     except FileNotFoundError:
         data = "no-data"
-    parts = {"space": t["space"], "n_trials": t["n_trials"], "population": t["population"],
+    # n_trials is left out on purpose: a larger budget continues the same studies
+    parts = {"space": t["space"], "population": t["population"],
              "max_epochs": t["max_epochs"], "seed": t["seed"], "prune": t["prune"], "data": data,
              "model": OmegaConf.to_container(cfg.model, resolve=True),
              "train": {k: OmegaConf.select(cfg, f"train.{k}") for k in
