@@ -123,6 +123,7 @@ stages:
       - src/auvid/stages/train.py
     params:
       - seed
+      - vehicle
       - model
       - train
     outs:
@@ -186,14 +187,22 @@ stages:
       - ${paths.models}
       - src/auvid/control
       - src/auvid/vehicle
+      - src/auvid/models
       - src/auvid/stages/follow.py
     params:
       - vehicle
+      - maneuvers.sample_rate_hz
+      - maneuvers.time_scaling
+      - maneuvers.full_scale
+      - simulate.max_step_s
       - follow
     outs:
+      - ${follow.output_dir}
       - ${paths.tables}/following_errors.csv:
           cache: false
       - ${paths.tables}/following_model_gap.csv:
+          cache: false
+      - ${paths.tables}/following_waypoints.csv:
           cache: false
     metrics:
       - ${paths.metrics}/following.json:

@@ -150,7 +150,9 @@ def _check_shared_study(url: str, name: str, n_trials: int):
 def test_two_worker_processes_share_one_population(tmp_path, kind):
     url = (f"sqlite:///{tmp_path / 'study.db'}" if kind == "sqlite"
            else f"journal:{tmp_path / 'study.log'}")
-    n = 24 if kind == "sqlite" else 48  # SQLite serialises the two writers: slower per trial
+    # SQLite serialises the two writers: slower per trial, and under load more racing asks turn
+    # into extra candidates, so it needs a larger budget than 24 to reach generation 4 reliably
+    n = 36 if kind == "sqlite" else 48
     _run_workers(url, "shared", n)
     _check_shared_study(url, "shared", n)
 

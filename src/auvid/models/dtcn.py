@@ -135,6 +135,9 @@ class StackedDTCN(nn.Module):
     (B, W, F) -> (B, M): column m is model m's output. Exact up to float rounding.
     """
 
+    # In inference, run the grouped convolutions as batched matrix products (False: conv1d).
+    batched_convs: bool = True
+
     def __init__(self, models: list[DTCN]):
         super().__init__()
         cfgs = [m.cfg for m in models]
@@ -198,12 +201,56 @@ class StackedDTCN(nn.Module):
         for name, t in dict(wq=wq, bq=bq, wk=wk, bk=bk, wv=wv, bv=bv, wo=wo, bo=bo, wh=wh,
                             bh=bh).items():
             self.register_buffer(name, t)
+        self._conv_plan = self._batched_conv_plan(2 * M)
+
+    def _batched_conv_plan(self, groups: int) -> list:
+        """The grouped TCN convolutions as batched matrix products (faster than a grouped conv1d
+        on CPU for short windows): per block, [(weight (G, out, in*k), bias (G, out, 1), k,
+        dilation) per conv layer] and the 1x1 skip weights (or None)."""
+        plan = []
+        with torch.no_grad():
+            for block in self.tcn.blocks:
+                layers = []
+                for conv in block.net:
+                    if isinstance(conv, CausalConv1d):
+                        w = conv.weight.detach()  # (G*out, in, k)
+                        layers.append((w.reshape(groups, w.shape[0] // groups, -1).clone(),
+                                       conv.bias.detach().reshape(groups, -1, 1).clone(),
+                                       conv.kernel_size[0], conv.dilation[0]))
+                skip = None
+                if isinstance(block.skip, nn.Conv1d):
+                    w = block.skip.weight.detach()
+                    skip = (w.reshape(groups, w.shape[0] // groups, -1).clone(),
+                            block.skip.bias.detach().reshape(groups, -1, 1).clone())
+                plan.append((layers, skip))
+        return plan
+
+    def _tcn_batched(self, x: torch.Tensor) -> torch.Tensor:
+        """``self.tcn`` in eval mode (dropout is the identity) on (G, C, B, L) -> (G, F, B, L):
+        one batched matrix product (G batches) per convolution."""
+        G, _, B, L = x.shape
+        for layers, skip in self._conv_plan:
+            h = x
+            for w, b, k, d in layers:
+                cols = nn.functional.pad(h, ((k - 1) * d, 0)).unfold(-1, (k - 1) * d + 1, 1)
+                # (G, C, B, L, k) -> (G, C*k, B*L), C-major like the conv weight
+                cols = cols[..., ::d].permute(0, 1, 4, 2, 3).reshape(G, -1, B * L)
+                h = torch.relu(torch.baddbmm(b, w, cols)).view(G, -1, B, L)
+            res = x if skip is None else \
+                torch.baddbmm(skip[1], skip[0], x.reshape(G, -1, B * L)).view(G, -1, B, L)
+            x = torch.relu(h + res)
+        return x
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         B, L, _ = x.shape
         M, F = self.M, self.filters
         xc = x.transpose(1, 2)
-        y = self.tcn(torch.cat([xc] * M + [xc.flip(-1)] * M, dim=1))  # (B, 2M*F, L)
+        if self.training or torch.is_grad_enabled() or not self.batched_convs:
+            y = self.tcn(torch.cat([xc] * M + [xc.flip(-1)] * M, dim=1))  # (B, 2M*F, L)
+        else:  # inference: the same convolutions as batched matrix products
+            xg = torch.stack([xc, xc.flip(-1)]).permute(0, 2, 1, 3)  # (2, C, B, L)
+            xg = xg[:, None].expand(2, M, *xg.shape[1:]).reshape(2 * M, -1, B, L)
+            y = self._tcn_batched(xg).permute(2, 0, 1, 3).reshape(B, 2 * M * F, L)
         fwd = y[:, :M * F].reshape(B, M, F, L)
         bwd = y[:, M * F:].reshape(B, M, F, L).flip(-1)
         seq = torch.cat([fwd, bwd], dim=2).reshape(B, M * 2 * F, L).transpose(1, 2)

@@ -242,7 +242,12 @@ def _quiet_optuna() -> None:
 def tune_studies(cfg, t: dict, worker: bool = False, objective_for=None) -> None:
     """Run the selected studies to budget; ``objective_for(dof)`` overrides the DTCN objective."""
     _quiet_optuna()
-    from auvid.tuning.hpo import counted, fail_running, optimize_to_budget
+    from auvid.tuning.hpo import (
+        counted,
+        fail_orphans_without_heartbeat,
+        fail_running,
+        optimize_to_budget,
+    )
 
     if objective_for is None:  # DTCN trials: one torch thread per parallel trial
         import torch
@@ -252,8 +257,9 @@ def tune_studies(cfg, t: dict, worker: bool = False, objective_for=None) -> None
     objectives: dict[str, object] = {}
     for sampler, dof in studies(t):
         study, url = open_study(cfg, t, sampler, dof, key)
-        if url.startswith("journal:") and not worker:
-            n = fail_running(study)
+        if not worker:  # orphans of a killed run (extra workers never fail others' trials)
+            n = (fail_running(study) if url.startswith("journal:") else
+                 fail_orphans_without_heartbeat(study, 2 * float(t.get("heartbeat_s") or 60)))
             if n:
                 print(f"[tune] {study.study_name}: failed {n} orphaned RUNNING trial(s)")
         before = counted(study)

@@ -188,3 +188,35 @@ def wait_for(predicate: Callable[[], bool], timeout_s: float, poll_s: float = 0.
             return True
         time.sleep(poll_s)
     return predicate()
+
+
+def fail_orphans_without_heartbeat(study: optuna.Study, grace_s: float) -> int:
+    """Fail RUNNING trials that never recorded a heartbeat and started over ``grace_s`` ago.
+
+    Optuna's heartbeat fails stale trials only once they have a heartbeat; a worker killed
+    between creating a trial and its first heartbeat leaves one RUNNING forever. The main
+    ``auvid tune`` (never a worker) fails those on start. RDB storages only; returns how many.
+    """
+    import datetime
+
+    backend = getattr(study._storage, "_backend", study._storage)
+    if not isinstance(backend, optuna.storages.RDBStorage):
+        return 0
+    from optuna.storages._rdb import models
+
+    session = backend.scoped_session()
+    try:
+        rows = (session.query(models.TrialModel)
+                .filter(models.TrialModel.state == TrialState.RUNNING)
+                .filter(models.TrialModel.study_id == study._study_id).all())
+        now = datetime.datetime.now()
+        ids = [r.trial_id for r in rows if not r.heartbeats and r.datetime_start is not None
+               and (now - r.datetime_start).total_seconds() > grace_s]
+    finally:
+        session.close()
+    n = 0
+    for trial_id in ids:
+        if study._storage.set_trial_state_values(trial_id, TrialState.FAIL):
+            study._storage.set_trial_user_attr(trial_id, "failed_reason", "orphaned before its first heartbeat")
+            n += 1
+    return n
