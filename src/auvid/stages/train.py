@@ -25,8 +25,11 @@ def read_tuned(path: Path, dofs: list[str]) -> dict | None:
         raise ConfigError(f"{path}: malformed tuned hyperparameters: {exc}") from exc
     missing = [d for d in dofs if d not in tuned]
     if missing:
-        raise ConfigError(f"{path}: no tuned hyperparameters for DOF(s) {missing} "
-                          "(finish `auvid tune` for every DOF, or remove the file)")
+        # A profile may tune only some DOFs (smoke tunes u): those keep the untuned defaults and
+        # the model metadata, train_summary.csv and MLflow say which DOFs were tuned.
+        warnings.warn(f"{path}: no tuned hyperparameters for DOF(s) {missing}; the DBO-DTCN uses "
+                      "the untuned defaults for them (column `tuned` of train_summary.csv)",
+                      stacklevel=1)
     return tuned
 
 
@@ -74,7 +77,7 @@ def run(cfg, *subcommands) -> None:
                       "say so); run `auvid tune` for the tuned models", stacklevel=1)
     else:
         plans["dbo-dtcn"] = {d: {k: tuned[d][k] for k in ("lr", "weight_decay", "neurons", "keys")}
-                             for d in dofs}
+                             if d in tuned else default_hparams(cfg) for d in dofs}
     summary, methods_meta = [], {}
     models_dir = Path(cfg.paths.models)
     with tracking.stage_run(cfg, "train", tags={"data_hash": data_hash}) as _run, \
@@ -91,12 +94,16 @@ def run(cfg, *subcommands) -> None:
                 res = fit_dof(cfg, d, per_dof[d], datas[d])
                 results[method][d] = res
                 store.save_dtcn(staging / method / d, res, datas[d], method, data_hash)
-                summary.append({"method": method, "dof": d, "es_rmse": res.val_rmse,
+                summary.append({"method": method, "dof": d,
+                                "tuned": method == "dbo-dtcn" and d in (tuned or {}),
+                                "es_rmse": res.val_rmse,
                                 "epochs": res.epochs, "wall_s": res.wall_s, **res.hparams})
                 print(f"[train] {method:9s} {d}: early-stopping RMSE {res.val_rmse:.5g} "
                       f"({res.epochs} epochs, {res.wall_s:.1f} s)")
             methods_meta[method] = {"kind": "dtcn",
                                     "hparams": {d: per_dof[d] for d in dofs},
+                                    "tuned_dofs": [d for d in dofs if method == "dbo-dtcn"
+                                                   and d in (tuned or {})],
                                     "source": "conf/model/dtcn.yaml" if method == "dtcn"
                                     else str(cfg.train.tuned)}
         # baselines on the same samples
