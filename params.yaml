@@ -294,9 +294,9 @@ train:
   - p
   - q
   - r
-  max_epochs: 12
-  patience: 4
-  window_stride: 2
+  max_epochs: 10
+  patience: 3
+  window_stride: 4
   batch_size: 128
   early_stopping_fraction: 0.15
   envelope_margin: 0.5
@@ -314,9 +314,10 @@ train:
     epsilon: 0.01
     history: 3
   rf:
-    n_estimators: 30
+    n_estimators: 20
     max_depth: 12
     min_samples_leaf: 2
+    max_samples: 0.5
   arx:
     alpha: 0.001
   mechanistic:
@@ -414,6 +415,7 @@ evaluate:
   - one-step
   - free-running
   figures: true
+  num_threads: 1
   improvement_pairs:
   - - dbo-dtcn
     - dtcn

@@ -94,6 +94,15 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
         for _ in range(steps):
             [m(x1) for m in models]
         one_by_one = (time.perf_counter() - start) / steps
+        stacked = plant.predictor.stacked
+        net = {}
+        for label, max_batch in (("conv1d", 0), ("batched matmul", 10 ** 9)):
+            stacked.batched_convs_max_batch = max_batch
+            start = time.perf_counter()
+            for _ in range(steps):
+                stacked(x1)
+            net[label] = (time.perf_counter() - start) / steps
+        stacked.batched_convs_max_batch = type(stacked).batched_convs_max_batch
     state = np.zeros(12)
     state[0] = 1.5
     plant.reset(state)
@@ -119,6 +128,9 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
           f"one by one: {one_by_one * 1e3:.2f} ms for the networks alone "
           f"(stacked/one-by-one = {step / one_by_one:.2f}); batch of 6 plants: "
           f"{step6 * 1e3:.2f} ms per step")
+    print(f"stacked network alone, batch 1: TCN as conv1d {net['conv1d'] * 1e3:.2f} ms, as batched "
+          f"matmul {net['batched matmul'] * 1e3:.2f} ms (ratio "
+          f"{net['batched matmul'] / net['conv1d']:.2f})")
     print(f"free-running simulation of {sim_seconds:.0f} s at 25 Hz ({n} steps): {sim:.2f} s "
           f"(target < 10 s)")
 

@@ -3,5 +3,3 @@ defaults:
   - default
   - _self_
 figures: false
-# free-running SVR/RF cost ~6 scikit-learn calls per step: left out of the smoke budget
-methods: [dbo-dtcn, dtcn, persistence, arx, mechanistic]

@@ -10,3 +10,4 @@ svr:
 rf:
   n_estimators: 200
   max_depth: null
+  max_samples: null

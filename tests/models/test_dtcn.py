@@ -74,6 +74,22 @@ def test_stacked_dtcn_equals_the_models_one_by_one():
     assert torch.allclose(ref, got, atol=1e-5)
 
 
+@pytest.mark.parametrize("batch", [1, 3, 12])
+def test_stacked_fast_inference_path_equals_the_grouped_convolutions(batch):
+    # small batches run the TCN as batched matrix products, large ones (and training) as conv1d
+    torch.manual_seed(2)
+    models = [DTCN(DTCNConfig(10, 10, filters=16, neurons=n, keys=k)).eval()
+              for n, k in [(6, 3), (8, 5)]]
+    stacked = StackedDTCN(models).eval()
+    x = torch.randn(batch, 10, 10)
+    with torch.inference_mode():
+        fast = stacked(x)
+        one_by_one = torch.stack([m(x) for m in models], dim=1)
+    reference = stacked(x).detach()  # grad enabled: always the conv1d path
+    assert torch.allclose(fast, reference, atol=1e-5)
+    assert torch.allclose(fast, one_by_one, atol=1e-5)
+
+
 def test_stacked_refuses_mismatched_models():
     a = DTCN(DTCNConfig(10, 12, filters=16))
     b = DTCN(DTCNConfig(10, 8, filters=16))

@@ -57,6 +57,7 @@ def test_train_then_evaluate(tiny_study):
 
 
 @pytest.mark.slow
+@pytest.mark.slow  # 12 DTCNs logged to MLflow: ~60 s while log_model exports pt2 (see report)
 def test_tuned_values_train_the_dbo_dtcn(tiny_study):
     from auvid.stages import train
 
@@ -69,12 +70,12 @@ def test_tuned_values_train_the_dbo_dtcn(tiny_study):
     assert info["hparams"]["neurons"] == 5 and info["config"]["keys"] == 2
 
 
-def test_tuned_file_missing_a_dof_is_a_clear_error(tiny_study):
+def test_tuned_entry_missing_a_value_is_a_clear_error(tiny_study):
     from auvid.config import ConfigError
     from auvid.stages import train
 
     (tiny_study / "data/tuned").mkdir(parents=True)
-    (tiny_study / "data/tuned/hyperparameters.json").write_text(json.dumps({"u": {}}))
-    with pytest.raises(ConfigError, match=r"hyperparameters.json.*\['v', 'w'"):
+    (tiny_study / "data/tuned/hyperparameters.json").write_text(json.dumps({"u": {"lr": 1e-3}}))
+    with pytest.raises(ConfigError, match=r"hyperparameters.json.*'u' lack \['weight_decay'"):
         train.run(tiny_cfg())
     assert not (tiny_study / "models").exists()

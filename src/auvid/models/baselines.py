@@ -86,8 +86,29 @@ class WindowRegressor:
 
     def predict(self, x, state, rudders) -> np.ndarray:
         feats = window_features(self.scaler.x(x), self.history)
-        y = np.stack([self.regressors[d].predict(feats) for d in self.dofs], axis=1)
+        y = np.stack([regressor_predict(self.regressors[d], feats) for d in self.dofs], axis=1)
         return _to_next(y * self.scaler.y_std + self.scaler.y_mean, state, self.dofs, self.target)
+
+
+def regressor_predict(reg, feats: np.ndarray) -> np.ndarray:
+    """``reg.predict(feats)`` without scikit-learn's per-call overhead where that is safe.
+
+    A free-running simulation predicts a few rows per step; there the input validation and the
+    joblib dispatch of one call per tree dominate (tens of ms per forest). Same arithmetic: a
+    forest is the mean of its trees summed in order, ridge is ``X @ coef + intercept``.
+    """
+    from sklearn.ensemble import RandomForestRegressor
+    from sklearn.linear_model import Ridge
+
+    if type(reg) is RandomForestRegressor and getattr(reg, "n_outputs_", 1) == 1:
+        X = np.ascontiguousarray(feats, dtype=np.float32)  # what the forest validates to
+        y = np.zeros(len(X))
+        for tree in reg.estimators_:
+            y += tree.predict(X, check_input=False)
+        return y / len(reg.estimators_)
+    if type(reg) is Ridge and np.ndim(reg.coef_) == 1:
+        return feats @ reg.coef_ + reg.intercept_
+    return reg.predict(feats)
 
 
 def fit_window_regressor(kind: str, win: Windows, dofs: list[str], scaler: Scaler, target: str,
@@ -114,6 +135,7 @@ def fit_window_regressor(kind: str, win: Windows, dofs: list[str], scaler: Scale
             reg = RandomForestRegressor(n_estimators=int(settings.get("n_estimators", 60)),
                                         max_depth=None if depth is None else int(depth),
                                         min_samples_leaf=int(settings.get("min_samples_leaf", 2)),
+                                        max_samples=settings.get("max_samples"),
                                         random_state=seed, n_jobs=1)
             idx = slice(None)
         else:

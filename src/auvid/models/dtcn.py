@@ -135,8 +135,9 @@ class StackedDTCN(nn.Module):
     (B, W, F) -> (B, M): column m is model m's output. Exact up to float rounding.
     """
 
-    # In inference, run the grouped convolutions as batched matrix products (False: conv1d).
-    batched_convs: bool = True
+    # In inference on small batches (free-running simulation) the grouped convolutions run as
+    # batched matrix products: 30-40 % faster there, slower than conv1d on large batches.
+    batched_convs_max_batch: int = 8
 
     def __init__(self, models: list[DTCN]):
         super().__init__()
@@ -245,9 +246,9 @@ class StackedDTCN(nn.Module):
         B, L, _ = x.shape
         M, F = self.M, self.filters
         xc = x.transpose(1, 2)
-        if self.training or torch.is_grad_enabled() or not self.batched_convs:
+        if self.training or torch.is_grad_enabled() or B > self.batched_convs_max_batch:
             y = self.tcn(torch.cat([xc] * M + [xc.flip(-1)] * M, dim=1))  # (B, 2M*F, L)
-        else:  # inference: the same convolutions as batched matrix products
+        else:  # small-batch inference: the same convolutions as batched matrix products
             xg = torch.stack([xc, xc.flip(-1)]).permute(0, 2, 1, 3)  # (2, C, B, L)
             xg = xg[:, None].expand(2, M, *xg.shape[1:]).reshape(2 * M, -1, B, L)
             y = self._tcn_batched(xg).permute(2, 0, 1, 3).reshape(B, 2 * M * F, L)

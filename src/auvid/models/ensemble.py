@@ -106,6 +106,10 @@ class EnsemblePlant:
             self._cols.append((0, STATE.index(c)) if c in STATE else (1, RUDDERS.index(c)))
         self._rudder_cols = [i for i, (src, _) in enumerate(self._cols) if src == 1]
         self._check_cols = [i for i, (src, _) in enumerate(self._cols) if src == 0]
+        # column of each input in [state (12) | rudders (2)]: one fancy-index per step
+        self._feature_index = np.array([j if src == 0 else 12 + j for src, j in self._cols])
+        self._check_low = np.asarray(envelope.low, dtype=float)[self._check_cols]
+        self._check_high = np.asarray(envelope.high, dtype=float)[self._check_cols]
         self._nu_order = [self.dofs.index(d) for d in STATE[:6]]
         lo = dict(zip(envelope.names, np.asarray(envelope.lo_data), strict=False))
         hi = dict(zip(envelope.names, np.asarray(envelope.hi_data), strict=False))
@@ -118,10 +122,7 @@ class EnsemblePlant:
         self.diverged_rows: list[int] = []  # batch rows that left the envelope (last raise)
 
     def features(self, state: np.ndarray, rudders: np.ndarray) -> np.ndarray:
-        out = np.empty((state.shape[0], len(self._cols)))
-        for i, (src, j) in enumerate(self._cols):
-            out[:, i] = state[:, j] if src == 0 else rudders[:, j]
-        return out
+        return np.concatenate([state, rudders], axis=-1)[..., self._feature_index]
 
     def reset(self, state: np.ndarray, rudders: np.ndarray | None = None,
               history: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -153,17 +154,20 @@ class EnsemblePlant:
     def _clip(self, rudders: np.ndarray) -> np.ndarray:
         return np.clip(rudders, self.rudder_low, self.rudder_high)
 
-    def _check(self, state, rudders) -> None:
-        if not np.all(np.isfinite(state)):
+    def _check(self, state, rudders, features=None) -> None:
+        """Raise ``PlantDiverged`` on a NaN state or one outside the envelope (``features``: the
+        inputs of ``state`` and the clipped ``rudders`` when already computed)."""
+        if not np.isfinite(state).all():
             b = int(np.argwhere(~np.isfinite(state))[0, 0])
             self.diverged_rows = sorted({int(i) for i in np.argwhere(~np.isfinite(state))[:, 0]})
             raise PlantDiverged(f"{self.method} ensemble: state is NaN/inf at step {self.steps} "
                                 f"(batch {b}): {state[b]}")
-        f = self.features(state, self._clip(rudders))[:, self._check_cols]
-        names = [self.inputs[i] for i in self._check_cols]
-        lo, hi = self.envelope.low[self._check_cols], self.envelope.high[self._check_cols]
+        f = (self.features(state, self._clip(rudders)) if features is None
+             else features)[:, self._check_cols]
+        lo, hi = self._check_low, self._check_high
         bad = (f < lo) | (f > hi)
         if bad.any():
+            names = [self.inputs[i] for i in self._check_cols]
             b, c = (int(v) for v in np.argwhere(bad)[0])
             self.diverged_rows = sorted({int(i) for i in np.flatnonzero(bad.any(axis=1))})
             raise PlantDiverged(
@@ -180,8 +184,8 @@ class EnsemblePlant:
         B = state.shape[0]
         rud = self._clip(np.broadcast_to(np.atleast_2d(np.asarray(rudders, dtype=float)),
                                          (B, 2)))
-        self._check(state, rud)
         f_now = self.features(state, rud)
+        self._check(state, rud, f_now)
         x = np.concatenate([self._past, f_now[:, None]], axis=1)
         nu_next = self.predictor.predict(x, state, rud)[:, self._nu_order]
         nu, eta = state[:, :6], state[:, 6:]

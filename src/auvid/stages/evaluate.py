@@ -16,7 +16,7 @@ def run(cfg, *subcommands) -> None:
 
     from auvid.data.schema import read_dataset
     from auvid.evaluation import accuracy
-    from auvid.models.ensemble import load_predictor, read_manifest
+    from auvid.models.ensemble import DTCN_METHODS, load_predictor, read_manifest
 
     if subcommands:
         raise ValueError(f"auvid evaluate takes no sub-command, got {list(subcommands)}")
@@ -37,6 +37,11 @@ def run(cfg, *subcommands) -> None:
         truth = read_dataset(Path(cfg.paths.truth), split="validation")[1]
     wanted = list(ev.methods)
     missing = [m for m in wanted if m not in meta["methods"]]
+    if any(m in DTCN_METHODS for m in wanted):
+        import torch
+
+        # one-row-batch inference: a second thread only thrashes on the shared cores
+        torch.set_num_threads(int(ev.num_threads))
     predictors = {m: load_predictor(models_dir, m)[0] for m in wanted if m in meta["methods"]}
     modes = list(ev.modes)
     preds = accuracy.predict_all(predictors, meta, tables, modes)

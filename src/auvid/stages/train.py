@@ -13,6 +13,8 @@ import numpy as np
 from auvid import artifacts, tracking
 from auvid.config import ConfigError
 
+TUNED_KEYS = ("lr", "weight_decay", "neurons", "keys")
+
 
 def read_tuned(path: Path, dofs: list[str]) -> dict | None:
     """Tuned hyperparameters per DOF from the tuning stage, or None when it has not run."""
@@ -23,6 +25,14 @@ def read_tuned(path: Path, dofs: list[str]) -> dict | None:
         tuned = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}: malformed tuned hyperparameters: {exc}") from exc
+    if not isinstance(tuned, dict):
+        raise ConfigError(f"{path}: expected a mapping DOF -> hyperparameters, got "
+                          f"{type(tuned).__name__}")
+    for d, values in tuned.items():
+        lacking = [k for k in TUNED_KEYS if not isinstance(values, dict) or k not in values]
+        if lacking:
+            raise ConfigError(f"{path}: tuned hyperparameters of DOF {d!r} lack {lacking} "
+                              "(re-run `auvid tune`, or remove the file)")
     missing = [d for d in dofs if d not in tuned]
     if missing:
         # A profile may tune only some DOFs (smoke tunes u): those keep the untuned defaults and
@@ -76,7 +86,7 @@ def run(cfg, *subcommands) -> None:
         warnings.warn(f"{cfg.train.tuned} does not exist: no DBO-DTCN is trained (Table 6 will "
                       "say so); run `auvid tune` for the tuned models", stacklevel=1)
     else:
-        plans["dbo-dtcn"] = {d: {k: tuned[d][k] for k in ("lr", "weight_decay", "neurons", "keys")}
+        plans["dbo-dtcn"] = {d: {k: tuned[d][k] for k in TUNED_KEYS}
                              if d in tuned else default_hparams(cfg) for d in dofs}
     summary, methods_meta = [], {}
     models_dir = Path(cfg.paths.models)

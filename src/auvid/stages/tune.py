@@ -25,17 +25,9 @@ import zlib
 from pathlib import Path
 
 from auvid.config import ConfigError
+from auvid.reporting import paper
 
 PARAMS = ("lr", "weight_decay", "neurons", "keys")
-# Mei et al. 2024, Table 5 (DBO-tuned values per DOF)
-PAPER_TABLE5 = {
-    "u": {"lr": 1.00e-2, "weight_decay": 5.87e-4, "neurons": 13, "keys": 3},
-    "v": {"lr": 1.00e-2, "weight_decay": 4.89e-4, "neurons": 35, "keys": 10},
-    "r": {"lr": 5.40e-3, "weight_decay": 8.85e-4, "neurons": 17, "keys": 2},
-    "p": {"lr": 3.72e-3, "weight_decay": 7.10e-4, "neurons": 35, "keys": 4},
-    "q": {"lr": 8.65e-3, "weight_decay": 1.00e-3, "neurons": 40, "keys": 3},
-    "w": {"lr": 1.00e-2, "weight_decay": 1.00e-3, "neurons": 10, "keys": 2},
-}
 
 
 # -- configuration ---------------------------------------------------------------------------------
@@ -320,7 +312,7 @@ def collect(cfg, t: dict) -> None:
                 tuned[dof] = {**{p: bp[p] for p in PARAMS if p in bp}, "val_rmse": best,
                               "sampler": sampler, "study": study.study_name}
                 table5.append({"dof": dof, **{p: bp.get(p) for p in PARAMS}, "val_rmse": best,
-                               **{f"paper_{p}": PAPER_TABLE5.get(dof, {}).get(p) for p in PARAMS}})
+                               **{f"paper_{p}": paper.TABLE5.get(dof, {}).get(p) for p in PARAMS}})
     if missing:
         raise RuntimeError(f"tune collect: studies below budget: {', '.join(missing)}; run `auvid tune` "
                            "(it resumes them) before collecting")

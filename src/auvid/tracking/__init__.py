@@ -179,7 +179,8 @@ def log_torch_model(model, name: str, input_example, registered_model_name: str 
     """Log a torch model with signature and input example, fast.
 
     Explicit pip requirements skip MLflow's environment inference (8-14 s per small model here
-    against 0.05 s).
+    against 0.05 s), and the pickle format skips MLflow 3's default ``torch.export`` (pt2) step
+    (2.4 s CPU per DTCN against 0.1 s).
     """
     import mlflow
     from mlflow.models import infer_signature
@@ -193,4 +194,5 @@ def log_torch_model(model, name: str, input_example, registered_model_name: str 
     return mlflow.pytorch.log_model(
         model, name=name, signature=signature, input_example=input_example,
         pip_requirements=TORCH_PIP_REQUIREMENTS, registered_model_name=registered_model_name,
+        serialization_format="pickle",
     )
