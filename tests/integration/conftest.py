@@ -42,6 +42,9 @@ def scratch_clone(tmp_path, repo_root) -> Path:
             dst = work / rel
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst)
+    # start from no run at all: the committed dvc.lock describes the default profile's outputs,
+    # which a scratch clone does not have
+    (work / "dvc.lock").unlink(missing_ok=True)
     env = study_env(work)
     run(["git", "init", "-q", "-b", "main"], work, env)
     run(["git", "add", "-A"], work, env)
