@@ -69,6 +69,13 @@ def save_figure(fig, path: Path, dpi: int = 110) -> Path:
     return path
 
 
+def figure_dir(cfg, stage: str) -> Path:
+    """``<paths.figures>/<stage>``, created: it is a DVC output even when figures are switched off."""
+    folder = Path(cfg.paths.figures) / stage
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
 @contextlib.contextmanager
 def atomic_dir(path: Path) -> Iterator[Path]:
     """Yield an empty staging folder; on success it replaces ``path`` whole, on error it vanishes."""

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
-from auvid.artifacts import dir_hash, save_figure, write_csv, write_json
+from auvid.artifacts import dir_hash, figure_dir, save_figure, write_csv, write_json
 from auvid.config import ConfigError
 from auvid.data.schema import MANIFEST, column_array, read_dataset, write_dataset
 from auvid.denoise import figures
@@ -147,7 +147,7 @@ def run(cfg, *subcommands: str) -> None:
                                  study.verdict)
         metrics = _metrics(study, channels, rule, input_hash, len(names), sweep_s)
         metrics_path = write_json(Path(paths.metrics) / "denoise.json", metrics)
-        (Path(paths.figures) / STAGE).mkdir(parents=True, exist_ok=True)  # a DVC out, even if empty
+        figure_dir(cfg, STAGE)
         fig_paths = _figures(cfg, settings, study, manifest, tables, names, channels, noisy_all,
                              truth_all, view) if cfg.denoise.figures else []
 

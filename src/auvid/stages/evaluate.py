@@ -58,7 +58,7 @@ def run(cfg, *subcommands) -> None:
         summary = pd.concat([summary, pd.DataFrame(notes)], ignore_index=True)
     improvement = accuracy.improvement_table(acc, [tuple(p) for p in ev.improvement_pairs])
     osa = accuracy.overshoot_table(preds, tables, manifest, reference, truth)
-    tdir, fdir = Path(cfg.paths.tables), Path(cfg.paths.figures) / "identification"
+    tdir, fdir = Path(cfg.paths.tables), artifacts.figure_dir(cfg, "identification")
     outputs = {
         "table6_accuracy.csv": acc, "table6_summary.csv": summary,
         "table6_improvement.csv": improvement, "table7_overshoot.csv": osa,

@@ -85,7 +85,7 @@ def run(cfg, *subcommands: str) -> None:
     import pandas as pd
 
     from auvid import tracking
-    from auvid.artifacts import atomic_dir, save_figure, write_csv, write_json
+    from auvid.artifacts import atomic_dir, figure_dir, save_figure, write_csv, write_json
     from auvid.planning.metrics import route_indicators, waypoint_table
     from auvid.planning.search import PLANNERS, GridPlanner
 
@@ -123,7 +123,7 @@ def run(cfg, *subcommands: str) -> None:
             figures["route_chart.png"] = figure_chart(model, route)
 
         # every result is computed: now write, each output atomically
-        tables, fig_dir = Path(cfg.paths.tables), Path(cfg.paths.figures) / "planning"
+        tables, fig_dir = Path(cfg.paths.tables), figure_dir(cfg, "planning")
         write_csv(tables / "table8_planning.csv", table8)
         write_csv(tables / "table9_waypoints.csv", table9)
         summary = {

@@ -79,7 +79,7 @@ def run(cfg, *subcommands: str) -> None:
     import mlflow
 
     from auvid import tracking
-    from auvid.artifacts import atomic_dir, write_json
+    from auvid.artifacts import atomic_dir, figure_dir, write_json
     from auvid.data.schema import write_dataset
 
     if subcommands:
@@ -102,7 +102,7 @@ def run(cfg, *subcommands: str) -> None:
                     frame.to_csv(staging / f"{name}.csv", index=False)
             print(f"[simulate] CSV copies in {cfg.paths.raw}_csv/")
         figures = []
-        (Path(cfg.paths.figures) / "simulate").mkdir(parents=True, exist_ok=True)  # a DVC out
+        figure_dir(cfg, "simulate")
         if sim.get("figures", True):
             from auvid.data.figures import plot_test
 
