@@ -46,22 +46,30 @@ def usage() -> str:
     return USAGE.format(stages="\n".join(lines))
 
 
+class CliExit(Exception):
+    """Stop before any stage runs: help text (code 0, stdout) or a usage error (code 2, stderr)."""
+
+    def __init__(self, text: str, code: int):
+        super().__init__(text)
+        self.text, self.code = text, code
+
+
 def parse(argv: list[str]) -> tuple[str, list[str], str | None, bool, list[str]]:
     """Split argv into (stage, positional sub-commands, params file, print-cfg, overrides)."""
     if not argv or argv[0] in {"-h", "--help", "help"}:
-        raise SystemExit(usage() if argv else usage())
+        raise CliExit(usage(), 0)
     stage, rest = argv[0], argv[1:]
     if stage not in STAGES:
-        raise SystemExit(f"auvid: unknown stage {stage!r}\n\n{usage()}")
+        raise CliExit(f"auvid: unknown stage {stage!r}\n\n{usage()}", 2)
     params, print_cfg, overrides, subcommands = None, False, [], []
     it = iter(rest)
     for arg in it:
         if arg in {"-h", "--help"}:
-            raise SystemExit(f"auvid {stage}: {STAGES[stage][1]}\n\n{usage()}")
+            raise CliExit(f"auvid {stage}: {STAGES[stage][1]}\n\n{usage()}", 0)
         if arg == "--params":
             params = next(it, None)
             if params is None:
-                raise SystemExit("auvid: --params needs a file")
+                raise CliExit("auvid: --params needs a file", 2)
         elif arg.startswith("--params="):
             params = arg.split("=", 1)[1]
         elif arg == "--cfg":
@@ -81,11 +89,9 @@ def main(argv: list[str] | None = None) -> int:
         return launch_main(argv[1:])
     try:
         stage, subcommands, params, print_cfg, overrides = parse(argv)
-    except SystemExit as exc:
-        text = str(exc.code)
-        stream = sys.stdout if text.startswith("usage") or text.startswith(f"auvid {argv[0] if argv else ''}:") else sys.stderr
-        print(text, file=stream)
-        return 0 if stream is sys.stdout else 2
+    except CliExit as exc:
+        print(exc.text, file=sys.stdout if exc.code == 0 else sys.stderr)
+        return exc.code
 
     import importlib
 
@@ -104,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         module.run(cfg, *subcommands)
     except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as exc:
         # Expected failures (bad input, impossible config, unreachable store): one clear line.
-        if getattr(exc, "__auvid_user_error__", True) and not _debug():
+        if not _debug():
             print(f"auvid {stage}: error: {exc}", file=sys.stderr)
             return 1
         raise
