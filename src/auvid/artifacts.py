@@ -121,22 +121,27 @@ def dir_hash(path: Path) -> str:
     import hashlib
 
     path = Path(path)
-    lock = Path("dvc.lock")
-    if lock.is_file():
-        import yaml
-
-        wanted = os.path.normpath(str(path))
-        for stage in (yaml.safe_load(lock.read_text()) or {}).get("stages", {}).values():
-            for out in stage.get("outs", []) or []:
-                if os.path.normpath(out.get("path", "")) == wanted and out.get("md5"):
-                    if _matches_lock(path, out):
-                        return out["md5"]
+    wanted = os.path.normpath(str(path))
+    for out in dvc_lock_outs():
+        if os.path.normpath(out.get("path", "")) == wanted and out.get("md5"):
+            if _matches_lock(path, out):
+                return out["md5"]
     digest = hashlib.md5()
     files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
     for f in files:
         digest.update(str(f.relative_to(path) if f != path else f.name).encode())
         digest.update(hashlib.md5(f.read_bytes()).digest())
     return "auvid-md5:" + digest.hexdigest()
+
+
+def dvc_lock_outs(lock: Path = Path("dvc.lock")) -> list[dict]:
+    """Every output entry (path, md5, size, nfiles) recorded in ``dvc.lock``; empty without one."""
+    if not Path(lock).is_file():
+        return []
+    import yaml
+
+    stages = (yaml.safe_load(Path(lock).read_text()) or {}).get("stages", {})
+    return [out for stage in stages.values() for out in stage.get("outs", []) or []]
 
 
 def _matches_lock(path: Path, out: dict) -> bool:

@@ -148,13 +148,7 @@ def build(tables_dir: Path, figures_dir: Path, provenance: dict, title: str,
 
 def dvc_lock_hashes(lock: Path = Path("dvc.lock"), wanted: tuple[str, ...] = ()) -> dict[str, str]:
     """Output path -> DVC md5 from ``dvc.lock`` (all outs, or those in ``wanted``)."""
-    import yaml
+    from auvid.artifacts import dvc_lock_outs
 
-    if not lock.is_file():
-        return {}
-    hashes = {}
-    for stage in (yaml.safe_load(lock.read_text()) or {}).get("stages", {}).values():
-        for out in stage.get("outs", []) or []:
-            if out.get("md5") and (not wanted or out.get("path") in wanted):
-                hashes[out["path"]] = out["md5"]
-    return hashes
+    return {out["path"]: out["md5"] for out in dvc_lock_outs(lock)
+            if out.get("md5") and (not wanted or out.get("path") in wanted)}
