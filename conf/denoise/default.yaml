@@ -6,11 +6,19 @@ mode: symmetric                # PyWavelets boundary mode
 threshold: improved            # hard (Eq. 2) | soft (Eq. 3) | improved (Eq. 4)
 alpha: 2.0                     # Eq. 4 adjustment parameters (paper: 2 and 0.5)
 gamma: 0.5
-level_dependent: false         # true: sigma and lambda per level instead of the universal one
+lambda_rule: noise_model       # noise_model: lambda_j = sigma_j sqrt(2 ln N), sigma_j per level from
+                               # the noise model below | universal: the paper's (finest-level MAD,
+                               # one lambda) | level_mad: per-level MAD (Johnstone & Silverman)
+noise:                         # noise model for lambda_rule=noise_model and the SURE rule: white
+                               # part always from the finest-level MAD, plus a Gauss-Markov drift
+  source: manifest             # manifest: the raw data's noise settings (auvid simulate writes them)
+                               # | config: the two values below (a sensor's spec) | white: no drift
+  colored_std: {}              # per channel, in the channel's units (source=config)
+  colored_tau_s: null          # drift correlation time in s (source=config)
 selection: sure                # sure | gcv (truth-free rules) | fixed (use denoise.fixed)
 fixed: {basis: dmey, level: 10}  # the paper's choice: used when selection=fixed, and where
                                # the threshold functions are compared as in the paper
-probes: 2                      # Monte Carlo probes for the denoiser's divergence (SURE/GCV)
+risk: true                     # compute the risk estimates (SURE, GCV): exact, deterministic
 split: train                   # tests the sweep and the selection use (null: all); all are denoised
 compare_thresholds: [hard, soft, improved]  # compared at each channel's pick and at fixed
 paper_test: hzz_20_20          # test the paper compares them on (Fig. 1b; null: pooled only)

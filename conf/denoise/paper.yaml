@@ -1,5 +1,4 @@
-# paper profile of the denoise stage: the paper's bases and levels (the default), more probes
+# paper profile of the denoise stage: the paper's bases and levels (the default)
 defaults:
   - default
   - _self_
-probes: 4

@@ -1,6 +1,5 @@
-# smoke profile of the denoise stage: fewer levels and one probe
+# smoke profile of the denoise stage: fewer levels
 defaults:
   - default
   - _self_
 levels: [1, 2, 3, 4, 5, 6]
-probes: 1

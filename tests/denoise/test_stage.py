@@ -12,7 +12,7 @@ from auvid.artifacts import dir_hash
 from auvid.cli import main
 from auvid.data.schema import read_dataset
 
-FAST = ["denoise.levels=[1,3,5,7]", "denoise.bases=[haar,sym2,dmey]", "denoise.probes=1"]
+FAST = ["denoise.levels=[1,3,5,7]", "denoise.bases=[haar,sym2,dmey]"]
 
 
 def test_stage_writes_dataset_tables_metrics_figures_and_one_run(dataset, study_dir, shared_mlflow):

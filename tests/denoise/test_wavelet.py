@@ -47,21 +47,19 @@ def test_divergence_is_the_trace_of_the_jacobian(basis, mode):
     # finite differences give the Jacobian's diagonal exactly; the sweep's divergence must sum to it.
     noisy = zigzag_channels(n=96, seed=4)[0][:2]
     thr = get_threshold("hard")
-    res = next(level_sweep(noisy, basis, [2], thr, mode, probes=1, rng=np.random.default_rng(0)))
+    res = next(level_sweep(noisy, basis, [2], thr, mode, risk=True))
     h, trace = 1e-7, np.zeros(2)
     for i in range(noisy.shape[1]):
         moved = noisy.copy()
         moved[:, i] += h
         trace += (next(level_sweep(moved, basis, [2], thr, mode)).denoised[:, i]
                   - res.denoised[:, i]) / h
-    # exact for an orthogonal periodized transform; boundary-extended ones carry a small
-    # Monte Carlo error in the transform's gain
-    tol = 1e-5 if mode == "periodization" else 0.05
-    np.testing.assert_allclose(res.divergence, trace, rtol=tol)
+    # exact for every basis and boundary mode: the transform's gain is computed, not sampled
+    np.testing.assert_allclose(res.divergence, trace, rtol=1e-5)
 
 
 def test_transform_gain_is_one_for_an_orthogonal_periodized_transform():
-    g_approx, g_detail = transform_gain(256, "db3", "periodization", 3, 2, np.random.default_rng(0))
+    g_approx, g_detail = transform_gain(256, "db3", "periodization", 3)
     np.testing.assert_allclose(g_approx, 1.0)
     for g in g_detail:
         np.testing.assert_allclose(g, 1.0)

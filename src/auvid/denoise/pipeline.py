@@ -168,8 +168,10 @@ def apply(signals: dict[str, np.ndarray], channels: list[str], choices: dict[str
         for c, channel in enumerate(channels):
             ch = choices[channel]
             level = min(ch.level, max_level(y.shape[-1], ch.basis))
-            rows[c], lam = denoise(y[c], ch.basis, level, ch.threshold, settings.mode,
-                                   settings.level_dependent, settings.alpha, settings.gamma)
+            x_hat, lam = denoise(y[c:c + 1], ch.basis, level, ch.threshold, settings.mode,
+                                 settings.lambda_rule, settings.alpha, settings.gamma,
+                                 settings.colored([channel]))
+            rows[c], lam = x_hat[0], lam[0]
             used[channel][test] = {"level": int(level), "lambda": float(lam)}
         out[test] = rows
     return out, used

@@ -49,6 +49,15 @@ def sure_mse(residual_energy, n, sigma2, divergence):
     return (np.asarray(residual_energy, float) - n * sigma2 + 2.0 * sigma2 * divergence) / n
 
 
+def sure_sum(residual_energy, noise_trace, noise_div):
+    """Stein's unbiased estimate of the squared error ``||x_hat - x||^2`` for Gaussian noise of
+    any covariance ``Sigma``: ``||y - x_hat||^2 - tr(Sigma) + 2 tr(Sigma J)``, ``J`` the
+    denoiser's Jacobian (Stein 1981; Eldar 2009 for correlated noise). For white noise
+    ``tr(Sigma) = N sigma^2`` and ``tr(Sigma J) = sigma^2 div x_hat``, which is :func:`sure_mse`."""
+    return (np.asarray(residual_energy, float) - np.asarray(noise_trace, float)
+            + 2.0 * np.asarray(noise_div, float))
+
+
 def gcv(residual_energy, n, divergence):
     """Generalised cross-validation: (||y - x_hat||^2 / N) / (1 - div / N)^2 (Craven & Wahba 1979;
     Jansen, Malfait & Bultheel 1997 for wavelet thresholds). Needs no noise level."""

@@ -1,28 +1,34 @@
 """The basis x level sweep of Table 1, its scores and the truth-free selection rule.
 
 Selection rule (what picks basis and level on real logs, where no truth exists): minimum Stein's
-unbiased risk estimate (SURE) of the mean squared error against the unseen clean signal, pooled over
+unbiased risk estimate (SURE) of the squared error against the unseen clean signal, pooled over
 all tests of a channel. Why SURE: the truth-based score we want to maximise, SNR against the truth,
 is ``10 log10(sum x^2 / sum (x - x_hat)^2)``, and for a fixed channel ``sum x^2`` is fixed, so
-maximising it is minimising the squared error against the truth - exactly what SURE estimates
-without bias for additive white Gaussian noise. The noise level comes from the data (median
-absolute deviation of the finest detail coefficients of an orthonormal wavelet, the same for every
-basis so that the estimates are comparable) and the denoiser's divergence from the threshold
-function's derivative and the transform's gain (:func:`auvid.denoise.wavelet.transform_gain`),
-which also covers the non-orthogonal bases (bior2.4, rbio2.4, the near-orthogonal dmey) and every
-boundary mode.
+maximising it is minimising the squared error against the truth - which SURE estimates without
+bias for Gaussian noise of a known covariance ``Sigma``: ``||y - x_hat||^2 - tr(Sigma) + 2 tr(Sigma
+J)``, ``J`` the denoiser's Jacobian (Stein 1981; Eldar 2009). For ``x_hat = R eta(W y)`` with fixed
+thresholds ``tr(Sigma J) = sum_i eta'(w_i) (W Sigma R)_ii``, computed exactly
+(:mod:`auvid.denoise.noise`) in the signal domain, so the estimate is unbiased for every basis and
+boundary mode: orthogonal ones (where it equals the coefficient-domain SURE ``||eta(w) - w||^2 -
+sum s_i^2 + 2 sum s_i^2 eta'(w_i)``) and also the biorthogonal bior2.4 / rbio2.4 and the
+near-orthogonal dmey, where the coefficient-domain form would only approximate it (it would need
+the synthesis columns' norms as weights). What remains approximate: ``sigma_w`` is estimated from
+the data (finest-level MAD of an orthonormal db4, the same for every basis) and the thresholds'
+dependence on it is ignored, and the drift part ``Sigma`` is only as good as its spec.
 
-Known limit: SURE assumes white noise. Low-frequency (coloured) sensor noise looks like signal to
-it (and to GCV and cross-validation alike), so the rule then keeps more than the truth-optimal
-combination would. Measured on the default simulated training set (Gauss-Markov std 0.01, 0.006,
-0.006 m/s on u, v, w, tau 2 s, beside the white noise), the pick misses the best combination by
-truth by 1.47, 0.86, 1.31 dB, and SURE's error estimate at the pick is 33 %, 23 %, 30 % of the true
-one (the rest is the coloured noise it cannot see); on the same truth with the white noise alone
-the gap is 0.00, 0.01, 0.05 dB. A level-wise SURE (noise variance from each level's MAD,
-Johnstone & Silverman 1997) did not close it (1.40, 1.06, 1.35 dB): at the coarse levels where
-the coloured noise lives the MAD measures the manoeuvre as well. "Max SNR against the noisy signal" (the
-paper's column) cannot select: it always prefers removing the least. GCV (no noise level needed)
-is offered as the alternative rule.
+Noise model (``Sigma = sigma_w^2 I + sigma_c^2 G``, first-order Gauss-Markov drift ``G``, from the
+raw manifest's noise spec or config; white only without one), and with it per-level thresholds
+``lambda_j = s_j sqrt(2 ln N)``. Measured on the default simulated training set (11 tests, drift
+std 0.01, 0.006, 0.006 m/s on u, v, w, tau 2 s) the pick is the best combination by truth on all
+three channels (gap 0.00, 0.00, 0.00 dB: sym2 L9, sym2 L9, haar L10, 45.19, 21.49, 10.82 dB), and
+SURE's error estimate at the pick is 1.16, 0.95, 1.23 times the true one. With the drift std off
+by 2x the gap is 1.21/2.15/0.00 dB (x2) and 2.54/1.37/3.36 dB (x0.5); with tau x2 0.00/0.00/0.00,
+tau x0.5 0.49/1.14/1.56 dB - under-stating the drift costs more than over-stating it. Without a
+drift spec (white SURE) the coloured noise looks like signal to the rule (and to GCV and
+cross-validation alike), so it keeps more than the truth-optimal combination would: the paper's
+universal lambda with white SURE missed by 1.47, 0.86, 1.31 dB on the same data. "Max SNR against
+the noisy signal" (the paper's column) cannot select: it always prefers removing the least. GCV
+(no noise level needed) is offered as the alternative rule.
 """
 
 from __future__ import annotations
@@ -31,20 +37,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-import pywt
 
 from auvid.denoise import scores
-from auvid.denoise.thresholds import get_threshold, mad_sigma
+from auvid.denoise.noise import white_variance
+from auvid.denoise.thresholds import get_threshold
 from auvid.denoise.wavelet import (
     PAPER_BASES,
     check_basis,
+    check_lambda_rule,
     check_mode,
     check_signal,
     level_sweep,
     max_level,
 )
 
-NOISE_WAVELET = "db4"  # orthonormal, 4 vanishing moments: its finest details are noise, not signal
 RULES = ("sure", "gcv")
 CRITERION = {"sure": "sure_mse", "gcv": "gcv"}  # the column each rule minimises
 
@@ -57,9 +63,13 @@ class SweepSettings:
     alpha: float = 2.0
     gamma: float = 0.5
     mode: str = "symmetric"
-    level_dependent: bool = False
-    probes: int = 2  # random probes for the transform's gain (divergence for SURE, GCV); 0: none
+    lambda_rule: str = "universal"  # universal | level_mad | noise_model (wavelet.LAMBDA_RULES)
+    risk: bool = True  # compute the risk estimates (SURE, GCV; exact, deterministic)
     seed: int = 0
+    # Gauss-Markov part of the noise model (sensor spec): std per channel and the correlation
+    # time in samples; empty: white noise only (the white part is always estimated from the data)
+    colored_std: dict[str, float] = field(default_factory=dict)
+    colored_tau_samples: float | None = None
 
     def __post_init__(self):
         if not self.bases:
@@ -72,14 +82,24 @@ class SweepSettings:
         self.levels = sorted(set(levels))
         check_mode(self.mode)
         get_threshold(self.threshold, self.alpha, self.gamma)
-        if self.probes < 0:
-            raise ValueError(f"denoise.probes must be >= 0, got {self.probes}")
+        check_lambda_rule(self.lambda_rule)
+        bad = {ch: v for ch, v in self.colored_std.items() if not float(v) >= 0}
+        if bad:
+            raise ValueError(f"denoise noise model: colored_std must be >= 0, got {bad}")
+        if any(float(v) > 0 for v in self.colored_std.values()) and not (
+                self.colored_tau_samples is not None and self.colored_tau_samples > 0):
+            raise ValueError("denoise noise model: colored_std needs a correlation time > 0 "
+                             f"(colored_tau_s), got {self.colored_tau_samples} samples")
+
+    def colored(self, channels: list[str]) -> tuple[np.ndarray, float] | None:
+        """``(Gauss-Markov variance per channel row, tau in samples)`` or None (white only)."""
+        var = np.array([float(self.colored_std.get(ch, 0.0)) ** 2 for ch in channels])
+        return (var, float(self.colored_tau_samples)) if np.any(var > 0) else None
 
 
 def noise_variance(y: np.ndarray) -> np.ndarray:
     """Per-row white-noise variance from the finest orthonormal detail coefficients (MAD)."""
-    _, d1 = pywt.dwt(y, NOISE_WAVELET, mode="symmetric", axis=-1)
-    return mad_sigma(d1) ** 2
+    return white_variance(y)
 
 
 def sweep(noisy: dict[str, np.ndarray], channels: list[str], settings: SweepSettings,
@@ -89,7 +109,6 @@ def sweep(noisy: dict[str, np.ndarray], channels: list[str], settings: SweepSett
     ``noisy[test]`` (and ``truth[test]``) is an array ``(len(channels), n)``, one row per channel.
     """
     thr = get_threshold(settings.threshold, settings.alpha, settings.gamma)
-    rng = np.random.default_rng(settings.seed)
     records = []
     for test, y in noisy.items():
         y = np.asarray(y, dtype=float)
@@ -100,13 +119,14 @@ def sweep(noisy: dict[str, np.ndarray], channels: list[str], settings: SweepSett
         if x is not None and x.shape != y.shape:
             raise ValueError(f"test {test!r}: truth shape {x.shape} differs from the noisy {y.shape}")
         sigma2 = noise_variance(y)
+        colored = settings.colored(channels)
         e_noisy = np.sum(y * y, axis=-1)
         e_truth = np.sum(x * x, axis=-1) if x is not None else np.full(rows, np.nan)
         for basis in settings.bases:
             cap = max_level(n, basis)
             for requested, res in zip(settings.levels,
                                       level_sweep(y, basis, settings.levels, thr, settings.mode,
-                                                  settings.level_dependent, settings.probes, rng),
+                                                  settings.lambda_rule, settings.risk, colored),
                                       strict=True):
                 xh = res.denoised
                 err = None if x is None else x - xh
@@ -121,6 +141,8 @@ def sweep(noisy: dict[str, np.ndarray], channels: list[str], settings: SweepSett
                         "e_error": np.nan if err is None else np.dot(err[c], err[c]),
                         "cross_truth": np.nan if x is None else np.dot(x[c], xh[c]),
                         "divergence": np.nan if res.divergence is None else res.divergence[c],
+                        "noise_div": np.nan if res.noise_div is None else res.noise_div[c],
+                        "noise_trace": np.nan if res.noise_trace is None else res.noise_trace[c],
                     })
     return pd.DataFrame.from_records(records)
 
@@ -128,9 +150,8 @@ def sweep(noisy: dict[str, np.ndarray], channels: list[str], settings: SweepSett
 def pool(per_test: pd.DataFrame) -> pd.DataFrame:
     """Table 1: scores per (channel, basis, level) with all tests pooled as one long signal."""
     df = per_test.assign(
-        sure_sum=scores.sure_mse(per_test.e_residual, per_test.n, per_test.sigma2,
-                                 per_test.divergence) * per_test.n,
-        e_signal_est=per_test.e_noisy - per_test.n * per_test.sigma2,
+        sure_sum=scores.sure_sum(per_test.e_residual, per_test.noise_trace, per_test.noise_div),
+        e_signal_est=per_test.e_noisy - per_test.noise_trace,
     )
     sums = ["n", "e_noisy", "e_residual", "cross_noisy", "e_denoised", "e_truth", "e_error",
             "cross_truth", "divergence", "sure_sum", "e_signal_est"]
@@ -161,7 +182,7 @@ def select(table: pd.DataFrame, rule: str = "sure") -> dict[str, pd.Series]:
         raise ValueError(f"unknown selection rule {rule!r}: choose one of {list(RULES)}")
     col = CRITERION[rule]
     if table[col].isna().all():
-        raise ValueError(f"selection rule {rule!r} needs the divergence: set denoise.probes >= 1")
+        raise ValueError(f"selection rule {rule!r} needs the divergence: set denoise.risk: true")
     return _argbest(table, col, smallest=True)
 
 

@@ -27,13 +27,48 @@ STAGE = "denoise"
 FIGURE_LEVELS = (1, 2, 3, 4, 5, 6, 8, 10)  # the levels Figure 2 of the paper shows
 
 
-def settings_from(cfg) -> tuple[SweepSettings, list[str], str, tuple | None]:
+NOISE_SOURCES = ("manifest", "config", "white")
+
+
+def noise_model(cfg, manifest=None) -> tuple[dict[str, float], float | None, str]:
+    """The Gauss-Markov part of the noise model: ``(std per channel, tau in samples, source)``.
+
+    ``denoise.noise.source``: ``manifest`` (the raw dataset's noise settings, written by
+    ``auvid simulate``; white only when it has none), ``config`` (``denoise.noise.colored_std``
+    and ``colored_tau_s``: a sensor's spec) or ``white`` (no drift model)."""
+    nz = cfg.denoise.noise
+    source = str(nz.source)
+    if source not in NOISE_SOURCES:
+        raise ConfigError(f"denoise.noise.source={source!r}: choose one of {list(NOISE_SOURCES)}")
+    if source == "white":
+        return {}, None, source
+    if source == "manifest":
+        spec = dict(manifest.noise) if manifest is not None and manifest.noise else {}
+        if not spec.get("enabled", True):
+            spec = {}
+        std, tau_s = dict(spec.get("colored_std") or {}), spec.get("colored_tau_s")
+        rate = manifest.sample_rate_hz if manifest is not None else None
+    else:
+        std = dict(OmegaConf.to_container(nz.colored_std) or {})
+        tau_s = nz.colored_tau_s
+        rate = manifest.sample_rate_hz if manifest is not None else None
+    if not std or not any(float(v) > 0 for v in std.values()):
+        return {}, None, source
+    if tau_s is None or float(tau_s) <= 0 or not rate:
+        raise ConfigError(f"denoise.noise (source={source}): colored_std {std} needs "
+                          f"colored_tau_s > 0 and the data's sample rate, got tau {tau_s} s, "
+                          f"rate {rate} Hz")
+    return {str(k): float(v) for k, v in std.items()}, float(tau_s) * float(rate), source
+
+
+def settings_from(cfg, manifest=None) -> tuple[SweepSettings, list[str], str, tuple | None]:
     d = cfg.denoise
+    std, tau, _ = noise_model(cfg, manifest)
     try:
         settings = SweepSettings(bases=list(d.bases), levels=list(d.levels), threshold=str(d.threshold),
                                  alpha=float(d.alpha), gamma=float(d.gamma), mode=str(d.mode),
-                                 level_dependent=bool(d.level_dependent), probes=int(d.probes),
-                                 seed=int(cfg.seed))
+                                 lambda_rule=str(d.lambda_rule), risk=bool(d.risk),
+                                 seed=int(cfg.seed), colored_std=std, colored_tau_samples=tau)
         channels = check_channels(list(d.channels))
     except ValueError as exc:
         raise ConfigError(f"denoise config: {exc}") from exc
@@ -85,9 +120,13 @@ def run(cfg, *subcommands: str) -> None:
         raise ConfigError(f"auvid denoise takes no sub-command, got {list(subcommands)}")
     from auvid.tracking import log_config, log_files, log_table, stage_run
 
-    settings, channels, rule, fixed = settings_from(cfg)
     raw_dir = Path(cfg.paths.raw)
     manifest, tables = read_dataset(raw_dir)
+    settings, channels, rule, fixed = settings_from(cfg, manifest)
+    source = noise_model(cfg, manifest)[2]
+    print(f"[denoise] noise model ({source}): white from the finest-level MAD"
+          + (f", Gauss-Markov std {settings.colored_std}, tau "
+             f"{settings.colored_tau_samples:g} samples" if settings.colored(channels) else ""))
     split = OmegaConf.select(cfg, "denoise.split", default=None)
     names = manifest.names(split) or manifest.names()
     if not manifest.names(split):
@@ -124,7 +163,9 @@ def run(cfg, *subcommands: str) -> None:
         out_manifest.source = "denoise"
         out_manifest.extra = dict(out_manifest.extra) | {"denoise": {
             "input": {"path": str(raw_dir), "hash": input_hash},
-            "rule": rule, "mode": settings.mode, "level_dependent": settings.level_dependent,
+            "rule": rule, "mode": settings.mode, "lambda_rule": settings.lambda_rule,
+            "noise_model": {"source": source, "colored_std": settings.colored_std,
+                            "colored_tau_samples": settings.colored_tau_samples},
             "alpha": settings.alpha, "gamma": settings.gamma, "swept_tests": names,
             "channels": {ch: study.choices[ch].as_dict() | {"per_test": used[ch]}
                          for ch in channels},
@@ -140,7 +181,7 @@ def run(cfg, *subcommands: str) -> None:
 
         table_path = write_csv(Path(paths.tables) / "table1_denoise.csv", study.table)
         view = per_basis_view(study.table, rule if rule != "fixed" else "sure") \
-            if settings.probes else study.table.iloc[0:0]
+            if settings.risk else study.table.iloc[0:0]
         view_path = write_csv(Path(paths.tables) / "table1_denoise_by_basis.csv", view)
         thr_path = write_csv(Path(paths.tables) / "table_denoise_thresholds.csv", study.thresholds)
         verdict_path = write_csv(Path(paths.tables) / "table_denoise_threshold_verdict.csv",
@@ -229,8 +270,8 @@ def _figures(cfg, settings, study, manifest, tables, names, channels, noisy, tru
     y = noisy[test][c]
     x = None if truth is None else truth[test][c]
     pick = study.choices[ch]
-    kw = dict(mode=settings.mode, level_dependent=settings.level_dependent, alpha=settings.alpha,
-              gamma=settings.gamma)
+    kw = dict(mode=settings.mode, lambda_rule=settings.lambda_rule, alpha=settings.alpha,
+              gamma=settings.gamma, colored=settings.colored([ch]))
     by_thr = {name: denoise(y, pick.basis, pick.level, name, **kw)[0]
               for name in cfg.denoise.compare_thresholds}
     saved.append(save_figure(figures.threshold_compare(
@@ -253,7 +294,7 @@ def _figures(cfg, settings, study, manifest, tables, names, channels, noisy, tru
         saved.append(save_figure(figures.bases_compare(
             t, y, x, per_basis, ch, f"{test}: {ch}, each basis at its selected level"),
             folder / "bases_compare.png"))
-    if settings.probes and study.best is not None:
+    if settings.risk and study.best is not None:
         saved.append(save_figure(figures.selection_check(study.table, {
             k: v.row for k, v in study.choices.items()}, study.best), folder / "selection.png"))
     return saved
