@@ -245,12 +245,16 @@ denoise:
   threshold: improved
   alpha: 2.0
   gamma: 0.5
-  level_dependent: false
+  lambda_rule: noise_model
+  noise:
+    source: manifest
+    colored_std: {}
+    colored_tau_s: null
   selection: sure
   fixed:
     basis: dmey
     level: 10
-  probes: 2
+  risk: true
   split: train
   compare_thresholds:
   - hard
@@ -274,6 +278,7 @@ model:
   - delta1
   - delta2
   target: increment
+  target_smoothing: 5
   window: 10
   kernel_size: 5
   filters: 64
@@ -294,10 +299,16 @@ train:
   - p
   - q
   - r
-  max_epochs: 10
-  patience: 3
+  max_epochs: 20
+  patience: 20
   window_stride: 4
   batch_size: 128
+  rollout:
+    epochs: 0
+    horizon: 25
+    stride: 10
+    patience: 3
+    lr_factor: 0.3
   early_stopping_fraction: 0.15
   envelope_margin: 0.5
   num_threads: 1
@@ -410,7 +421,9 @@ evaluate:
   - svr
   - rf
   - mechanistic
-  reference: denoised
+  references:
+  - denoised
+  - truth
   modes:
   - one-step
   - free-running

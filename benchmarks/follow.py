@@ -30,11 +30,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--models", default=str(REPO / "models"), help="trained models folder")
     ap.add_argument("--route", default=None, help="folder with waypoints.csv (default: Table 9)")
     ap.add_argument("--full", action="store_true", help="run the whole sweep along the route")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (the follow stage: 1)")
     args = ap.parse_args(argv)
 
     import torch
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(args.threads)
     import os
 
     os.chdir(REPO)
@@ -62,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
 
     sim_s = route_s if args.full else args.sim_s
     print(f"route {length:.0f} m (~{route_s:.0f} s at cruise speed); batch of {len(currents)} currents; "
-          f"{'full sweep' if args.full else f'{sim_s:.0f} simulated s'} per plant; torch threads 1")
+          f"{'full sweep' if args.full else f'{sim_s:.0f} simulated s'} per plant; torch threads {args.threads}")
     print(f"{'plant':8s} {'dt':>6s} {'loop s/sim-s':>13s} {'bare s/sim-s':>13s} {'ratio':>6s} "
           f"{'sweep (proj.) s':>16s}")
     for name, plant in plants.items():

@@ -1,6 +1,10 @@
 # evaluate stage settings (see src/auvid/stages/evaluate.py)
 methods: [dbo-dtcn, dtcn, persistence, arx, svr, rf, mechanistic]
-reference: denoised        # score against: denoised (the training data's kind) | truth
+# Score against: denoised (the kind of data the models were trained on) and, where a truth dataset
+# exists (simulated data), the clean truth. The first one is used for figures and Table 7. The
+# denoised reference still holds residual sensor noise: against it even the truth scores free-running
+# R2 of only 0.75 on u in hzz_10_10 and 0.69 on v in turn_20 (see the report).
+references: [denoised, truth]
 modes: [one-step, free-running]
 figures: true
 num_threads: 1             # torch threads (free-running steps a batch of 3 rows)

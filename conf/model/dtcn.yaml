@@ -6,6 +6,9 @@ name: dtcn
 inputs: [u, v, w, p, q, r, phi, theta, delta1, delta2]
 # increment: learn nu_{k+1} - nu_k (default; see `benchmarks/train.py target`); next: nu_{k+1}
 target: increment
+# Half-width h of the central difference that estimates the increment target (h = 1: the plain
+# nu_{k+1} - nu_k; larger h averages the sensor noise out of the target, see features.py).
+target_smoothing: 5
 # Window length in samples (25 Hz); chosen by `benchmarks/train.py window`.
 window: 10
 kernel_size: 5

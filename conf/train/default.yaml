@@ -1,9 +1,22 @@
 # train stage settings (see src/auvid/stages/train.py)
 dofs: [u, v, w, p, q, r]
-max_epochs: 10            # cap on model.epochs for this profile (paper: 500)
-patience: 3               # early stopping on the early-stopping split
-window_stride: 4          # every 4th fit window: 12 DTCNs in ~4 min on 2 cores (paper: 1)
+max_epochs: 20            # cap on model.epochs for this profile (paper: 500)
+# Early stopping on the one-step early-stopping split. That loss is flat and noisy (sensor noise
+# dominates it), and stopping on it stopped u at its first epoch with a model that drifts in
+# free-running simulation; at this budget all 20 epochs run and the best epoch is kept.
+patience: 20
+window_stride: 4          # every 4th fit window: 12 DTCNs in ~5-7 min on 2 cores (paper: 1)
 batch_size: 128
+# Multi-step fine-tuning (beyond the paper; src/auvid/models/lightning.py RolloutDTCNModule): after
+# the one-step epochs each DOF's model is trained on the error of `horizon`-step self-fed rollouts
+# (its own predictions fed back, the other inputs from the data), which is what free-running
+# simulation needs; epochs: 0 keeps the paper's one-step training only.
+rollout:
+  epochs: 0
+  horizon: 25             # steps (1 s at 25 Hz)
+  stride: 10              # one segment every 10 samples
+  patience: 3
+  lr_factor: 0.3          # learning rate = tuned/default lr x this (1.0 overshot in tests)
 early_stopping_fraction: 0.15   # last 15 % of every training test
 envelope_margin: 0.5      # the plant refuses states beyond data range +- 50 % of the range
 num_threads: 1            # torch threads (2 threads thrash when the 2 cores are shared)

@@ -90,6 +90,26 @@ def test_stacked_fast_inference_path_equals_the_grouped_convolutions(batch):
     assert torch.allclose(fast, one_by_one, atol=1e-5)
 
 
+def test_traced_predictor_equals_the_eager_one_for_each_batch_shape():
+    import numpy as np
+
+    from auvid.models.baselines import DTCNPredictor
+    from auvid.models.features import Scaler
+
+    torch.manual_seed(3)
+    models = [DTCN(DTCNConfig(10, 10, filters=16, neurons=n, keys=k)).eval()
+              for n, k in [(6, 3), (8, 5)]]
+    scaler = Scaler(np.zeros(10), np.ones(10), np.zeros(2), np.full(2, 0.1))
+    traced = DTCNPredictor("dtcn", models, ["u", "r"], scaler, "increment")
+    eager = DTCNPredictor("dtcn", models, ["u", "r"], scaler, "increment", trace=False)
+    rng = np.random.default_rng(0)
+    for batch in (1, 3, 1, 20):  # 20 > batched_convs_max_batch: never traced
+        x, state = rng.normal(size=(batch, 10, 10)), rng.normal(size=(batch, 12))
+        np.testing.assert_allclose(traced.predict(x, state, None), eager.predict(x, state, None),
+                                   atol=1e-6)
+    assert set(traced._traced) == {(1, 10, 10), (3, 10, 10)}  # one trace per small shape
+
+
 def test_stacked_refuses_mismatched_models():
     a = DTCN(DTCNConfig(10, 12, filters=16))
     b = DTCN(DTCNConfig(10, 8, filters=16))

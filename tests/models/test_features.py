@@ -65,3 +65,44 @@ def test_input_checks_and_envelope():
     np.testing.assert_allclose(env.high, [1.5, 4.0])
     assert env.violation(np.array([[0.0, 2.0]])) is None
     assert env.violation(np.array([[0.0, 2.0], [2.0, 2.0]])) == (1, 0)
+
+
+def test_rollout_segments_stay_inside_their_side_of_the_cut():
+    from auvid.models.features import segments_of_test, split_training_segments
+
+    f = frame(n=60)
+    seg = segments_of_test(f, ["u", "v"], window=5, horizon=3, stride=2)
+    assert seg.shape == (len(range(0, 60 - 8 + 1, 2)), 8, 2)
+    np.testing.assert_array_equal(seg[1, :, 0], f["u"].to_numpy()[2:10])
+    fit, es = split_training_segments({"a": f}, ["u"], window=5, horizon=3, es_fraction=0.25,
+                                      stride=1)
+    cut = 45
+    u = f["u"].to_numpy()
+    # a fit segment's last row is before the cut; an early-stopping one predicts rows >= cut only
+    last_rows = [int(np.flatnonzero(np.isclose(u, s[-1, 0]))[0]) for s in fit]
+    assert max(last_rows) == cut - 1
+    first_targets = [int(np.flatnonzero(np.isclose(u, s[5, 0]))[0]) for s in es]
+    assert min(first_targets) == cut
+
+
+def test_smoothed_increment_is_the_central_difference_and_never_leaves_its_rows():
+    n = 40
+    t = np.arange(n) * 0.04
+    f = pd.DataFrame({"t": t, **{c: 0.0 * t for c in COLUMNS[1:]}})
+    f["u"] = 1.0 + 0.5 * t**2  # quadratic: the central difference is exact at k + 1/2
+    w = windows_of_test(f, ["u"], ["u"], window=4, stop=30, smoothing=3)
+    exact = 0.5 * (t[w.k + 1] ** 2 - t[w.k] ** 2)
+    inner = w.k + 3 <= 29
+    np.testing.assert_allclose(w.increment[inner, 0], exact[inner], rtol=1e-9)
+    # near the stop row the half-width shrinks to 1: the plain difference of rows < stop
+    np.testing.assert_allclose(w.increment[-1, 0], f["u"][29] - f["u"][28])
+    plain = windows_of_test(f, ["u"], ["u"], window=4, stop=30)
+    np.testing.assert_allclose(target_of(plain, "increment"), plain.nu_next - plain.nu_now)
+    # on noise, smoothing shrinks the target's spread by about 2h - 1
+    rng = np.random.default_rng(0)
+    f["u"] = rng.normal(size=n)
+    s1 = np.std(windows_of_test(f, ["u"], ["u"], window=4).increment)
+    s3 = np.std(windows_of_test(f, ["u"], ["u"], window=4, smoothing=3).increment)
+    assert s3 < 0.5 * s1
+    with pytest.raises(SampleError, match="target_smoothing"):
+        windows_of_test(f, ["u"], ["u"], window=4, smoothing=0)

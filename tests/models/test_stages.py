@@ -43,7 +43,15 @@ def test_train_then_evaluate(tiny_study):
     evaluate.run(cfg)
     acc = pd.read_csv(tiny_study / "reports/tables/table6_accuracy.csv")
     assert list(acc.columns[:7]) == ["method", "mode", "test", "dof", "rmse", "r2", "smape"]
-    assert set(acc.method) == {"dtcn", "persistence", "arx", "mechanistic"}
+    assert set(acc.method) == {"dtcn", "persistence", "arx", "mechanistic", "truth-ceiling"}
+    # scored against both references; the truth's own free run only against the noisy one (here
+    # the "denoised" set is the truth itself, so the ceiling is a perfect score)
+    assert set(acc.reference) == {"denoised", "truth"}
+    ceiling = acc[acc.method == "truth-ceiling"]
+    assert set(ceiling.reference) == {"denoised"} and set(ceiling["mode"]) == {"free-running"}
+    assert np.allclose(ceiling.rmse, 0.0)
+    both = acc[(acc.method == "dtcn") & (acc["mode"] == "free-running")]
+    assert len(both[both.reference == "truth"]) == len(both[both.reference == "denoised"])
     assert set(acc["mode"]) == {"one-step", "free-running"}
     assert set(acc.test) == {"hzz_10_10", "vzz_10_10", "turn_20"}
     assert acc.smape.dropna().between(0, 200).all()
@@ -54,6 +62,7 @@ def test_train_then_evaluate(tiny_study):
     assert {"data (denoised)", "dtcn"} <= set(osa.method)
     metrics = json.loads((tiny_study / "reports/metrics/evaluate.json").read_text())
     assert metrics["main_method"] == "dtcn" and "dbo-dtcn" in metrics["not_trained"]
+    assert metrics["reference"] == "denoised" and "free_running_r2" in metrics["against_truth"]
 
 
 @pytest.mark.slow

@@ -89,9 +89,9 @@ def accuracy_table(preds: dict, tables: dict, dofs: list[str], window: int,
 
 
 def summary_table(acc: pd.DataFrame) -> pd.DataFrame:
-    """Mean over the validation tests per method, mode and DOF (the layout of the paper's Table 6)."""
-    return (acc.groupby(["method", "mode", "dof"], sort=False)[["rmse", "r2", "smape"]]
-            .mean().reset_index())
+    """Mean over the validation tests per reference, method, mode and DOF (Table 6's layout)."""
+    keys = [k for k in ("reference", "method", "mode", "dof") if k in acc.columns]
+    return acc.groupby(keys, sort=False)[["rmse", "r2", "smape"]].mean().reset_index()
 
 
 def improvement_table(acc: pd.DataFrame, pairs) -> pd.DataFrame:
@@ -144,8 +144,14 @@ def overshoot_table(preds: dict, tables: dict, manifest, reference: str,
             for j, c in enumerate(STATE):
                 sim[c] = p.free[:, j]
             assert set(COLUMNS) <= set(sim.columns)
-            rows.append(_osa_row(method, n, info.kind,
-                                 maneuver_metrics(sim, info.kind, info.check_deg), ref))
+            row = _osa_row(method, n, info.kind, maneuver_metrics(sim, info.kind, info.check_deg),
+                           ref)
+            if not np.isfinite(row["first_osa_deg"]):
+                angle = "heading" if info.kind == "hzz" else "pitch"
+                row["note"] = (f"no overshoot: the simulated {angle} change never passed the "
+                               f"{info.check_deg:g} deg check angle, or never turned back, under the "
+                               "recorded rudders")
+            rows.append(row)
     return pd.DataFrame(rows, columns=["method", "test", "kind", "first_osa_deg",
                                        "first_osa_error_pct", "second_osa_deg",
                                        "second_osa_error_pct", "note"])

@@ -6,7 +6,8 @@ reversal) -> BiGRU (hidden = ``neurons``, Eq. 10-13) -> single-head self-attenti
 sequence) -> linear head on the last time step. One such model per DOF (multi-input single-output).
 
 ``StackedDTCN`` runs several trained DTCNs (one per DOF, possibly of different sizes) as one module:
-grouped convolutions, one GRU with block-diagonal weights and padded batched attention. It gives the
+grouped convolutions, one batched GRU recurrence over zero-padded hidden states and padded batched
+attention. It gives the
 same numbers as running the models one by one, with about a sixth of the operator calls, which is
 what makes an ensemble step fast enough for free-running simulation.
 """
@@ -157,33 +158,30 @@ class StackedDTCN(nn.Module):
             for name, p in self.tcn.named_parameters():
                 p.copy_(torch.cat([dict(t.named_parameters())[name] for t in tcns], dim=0))
         hs = [c.neurons for c in cfgs]
-        offs = [sum(hs[:i]) for i in range(M)]
-        H = sum(hs)
-        self.gru = nn.GRU(2 * F * M, H, batch_first=True, bidirectional=True)
-        with torch.no_grad():
-            for p in self.gru.parameters():
-                p.zero_()
-            for m, (model, h, o) in enumerate(zip(models, hs, offs, strict=True)):
-                for sfx in ("", "_reverse"):
-                    w_ih = getattr(model.bigru, f"weight_ih_l0{sfx}")
-                    w_hh = getattr(model.bigru, f"weight_hh_l0{sfx}")
-                    b_ih = getattr(model.bigru, f"bias_ih_l0{sfx}")
-                    b_hh = getattr(model.bigru, f"bias_hh_l0{sfx}")
-                    for g in range(3):  # gates r, z, n
-                        rows = slice(g * H + o, g * H + o + h)
-                        src = slice(g * h, (g + 1) * h)
-                        getattr(self.gru, f"weight_ih_l0{sfx}")[rows, m * 2 * F:(m + 1) * 2 * F] = \
-                            w_ih[src]
-                        getattr(self.gru, f"weight_hh_l0{sfx}")[rows, o:o + h] = w_hh[src]
-                        getattr(self.gru, f"bias_ih_l0{sfx}")[rows] = b_ih[src]
-                        getattr(self.gru, f"bias_hh_l0{sfx}")[rows] = b_hh[src]
-        # gather each model's [forward h, backward h] into a zero-padded (M, 2*Hmax) layout
         hmax, kmax = max(hs), max(c.keys for c in cfgs)
-        index = torch.full((M, 2 * hmax), 2 * H, dtype=torch.long)  # 2H -> an appended zero column
-        for m, (h, o) in enumerate(zip(hs, offs, strict=True)):
-            index[m, :h] = torch.arange(o, o + h)
-            index[m, h:2 * h] = torch.arange(H + o, H + o + h)
-        self.register_buffer("gather_index", index)
+        self.hmax = hmax
+        # The 2M GRUs (M models x 2 directions) as one batched recurrence over hidden states
+        # zero-padded to hmax: a padded unit has zero weights and biases, so starting at h = 0 it
+        # stays 0 (n = tanh(0) = 0, h' = z h) and feeds nothing downstream - exact, not approximate.
+        # Direction 0 = forward, 1 = reverse; gates r, z, n as in torch.nn.GRU.
+        w_ih = torch.zeros(M, 2 * F, 2, 3, hmax)
+        b_ih = torch.zeros(M, 1, 2, 3, hmax)
+        w_hh = torch.zeros(2, M, hmax, 3, hmax)
+        b_hh = torch.zeros(2, M, 1, 3, hmax)
+        with torch.no_grad():
+            for m, (model, h) in enumerate(zip(models, hs, strict=True)):
+                for di, sfx in enumerate(("", "_reverse")):
+                    wi = getattr(model.bigru, f"weight_ih_l0{sfx}").reshape(3, h, 2 * F)
+                    wh_ = getattr(model.bigru, f"weight_hh_l0{sfx}").reshape(3, h, h)
+                    w_ih[m, :, di, :, :h] = wi.permute(2, 0, 1)
+                    b_ih[m, 0, di, :, :h] = getattr(model.bigru, f"bias_ih_l0{sfx}").reshape(3, h)
+                    w_hh[di, m, :h, :, :h] = wh_.permute(2, 0, 1)
+                    b_hh[di, m, 0, :, :h] = getattr(model.bigru, f"bias_hh_l0{sfx}").reshape(3, h)
+        self.register_buffer("w_ih", w_ih.reshape(M, 2 * F, 6 * hmax))
+        self.register_buffer("b_ih", b_ih.reshape(M, 1, 6 * hmax))
+        self.register_buffer("w_hh", w_hh.reshape(2 * M, hmax, 3 * hmax))
+        self.register_buffer("b_hh", b_hh.reshape(2 * M, 1, 3 * hmax))
+        # attention and head on each model's [forward h | reverse h], both padded to hmax
         d = 2 * hmax
         wq, bq, wk, bk, wv, bv = (torch.zeros(M, d, kmax), torch.zeros(M, kmax),
                                   torch.zeros(M, d, kmax), torch.zeros(M, kmax),
@@ -192,13 +190,14 @@ class StackedDTCN(nn.Module):
         wh, bh = torch.zeros(M, d), torch.zeros(M)
         with torch.no_grad():
             for m, model in enumerate(models):
-                att, k, dm = model.attention, model.cfg.keys, 2 * model.cfg.neurons
+                att, k, h = model.attention, model.cfg.keys, model.cfg.neurons
+                rows = torch.cat([torch.arange(h), hmax + torch.arange(h)])
                 scale = 1.0 / k ** 0.5  # folded into the query so padded keys change nothing
-                wq[m, :dm, :k], bq[m, :k] = att.query.weight.T * scale, att.query.bias * scale
-                wk[m, :dm, :k], bk[m, :k] = att.key.weight.T, att.key.bias
-                wv[m, :dm, :k], bv[m, :k] = att.value.weight.T, att.value.bias
-                wo[m, :k, :dm], bo[m, :dm] = att.out.weight.T, att.out.bias
-                wh[m, :dm], bh[m] = model.head.weight[0], model.head.bias[0]
+                wq[m, rows, :k], bq[m, :k] = att.query.weight.T * scale, att.query.bias * scale
+                wk[m, rows, :k], bk[m, :k] = att.key.weight.T, att.key.bias
+                wv[m, rows, :k], bv[m, :k] = att.value.weight.T, att.value.bias
+                wo[m, :k, rows], bo[m, rows] = att.out.weight.T, att.out.bias
+                wh[m, rows], bh[m] = model.head.weight[0], model.head.bias[0]
         for name, t in dict(wq=wq, bq=bq, wk=wk, bk=bk, wv=wv, bv=bv, wo=wo, bo=bo, wh=wh,
                             bh=bh).items():
             self.register_buffer(name, t)
@@ -242,6 +241,27 @@ class StackedDTCN(nn.Module):
             x = torch.relu(h + res)
         return x
 
+    def _bigru(self, seq: torch.Tensor, B: int, L: int) -> torch.Tensor:
+        """The 2M padded GRUs (Eq. 10-13) on (M, B*L, 2F) -> (B, M, L, 2*hmax) [forward | reverse]."""
+        M, Hp = self.M, self.hmax
+        # input projections of every step and both directions at once: (2, M, B, L, 3Hp)
+        gi = torch.baddbmm(self.b_ih, seq, self.w_ih).view(M, B, L, 2, 3 * Hp)
+        # step-major, the reverse direction's time already flipped: step s reads gi[s]
+        gi = gi.permute(2, 3, 0, 1, 4)  # (L, 2, M, B, 3Hp)
+        gi = torch.cat([gi[:, :1], gi[:, 1:].flip(0)], dim=1).reshape(L, 2 * M, B, 3 * Hp)
+        h = seq.new_zeros(2 * M, B, Hp)
+        steps = []
+        for s in range(L):
+            x_t = gi[s]
+            gh = torch.baddbmm(self.b_hh, h, self.w_hh)
+            r, z = torch.sigmoid(x_t[..., :2 * Hp] + gh[..., :2 * Hp]).chunk(2, dim=-1)
+            n = torch.tanh(x_t[..., 2 * Hp:] + r * gh[..., 2 * Hp:])
+            h = n + z * (h - n)  # (1 - z) n + z h
+            steps.append(h)
+        out = torch.stack(steps).view(L, 2, M, B, Hp)
+        out = torch.stack([out[:, 0], out[:, 1].flip(0)], dim=1)  # back to time order
+        return out.permute(3, 2, 0, 1, 4).reshape(B, M, L, 2 * Hp)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         B, L, _ = x.shape
         M, F = self.M, self.filters
@@ -254,10 +274,8 @@ class StackedDTCN(nn.Module):
             y = self._tcn_batched(xg).permute(2, 0, 1, 3).reshape(B, 2 * M * F, L)
         fwd = y[:, :M * F].reshape(B, M, F, L)
         bwd = y[:, M * F:].reshape(B, M, F, L).flip(-1)
-        seq = torch.cat([fwd, bwd], dim=2).reshape(B, M * 2 * F, L).transpose(1, 2)
-        h, _ = self.gru(seq)  # (B, L, 2H)
-        h = torch.cat([h, h.new_zeros(B, L, 1)], dim=-1)
-        hp = h[:, :, self.gather_index].permute(0, 2, 1, 3)  # (B, M, L, 2Hmax)
+        seq = torch.cat([fwd, bwd], dim=2)  # (B, M, 2F, L)
+        hp = self._bigru(seq.permute(1, 0, 3, 2).reshape(M, B * L, 2 * F), B, L)
         last = hp[:, :, -1]  # only the last query matters for the head
         q = torch.einsum("bmd,mdk->bmk", last, self.wq) + self.bq
         k = torch.einsum("bmld,mdk->bmlk", hp, self.wk) + self.bk[:, None]

@@ -46,11 +46,21 @@ class Windows:
     k: np.ndarray  # (N,) row of time k in its test
     state: np.ndarray  # (N, 12) the state at k (absent DOFs are 0)
     rudders: np.ndarray  # (N, 2) the rudders at k
+    increment: np.ndarray | None = None  # (N, D) increment target (smoothed, see windows_of_test)
+
+
+FIELDS = ("x", "nu_now", "nu_next", "test", "k", "state", "rudders", "increment")
 
 
 def windows_of_test(frame, inputs: list[str], dofs: list[str], window: int, name: str = "test",
-                 start: int = 0, stop: int | None = None) -> Windows:
-    """All windows whose time k lies in rows [start + W - 1, stop - 1) of one test."""
+                 start: int = 0, stop: int | None = None, smoothing: int = 1) -> Windows:
+    """All windows whose time k lies in rows [start + W - 1, stop - 1) of one test.
+
+    The increment target nu_{k+1} - nu_k is estimated by the central difference of half-width
+    h = ``smoothing`` around k + 1/2, (nu_{k+h} - nu_{k+1-h}) / (2h - 1): the same quantity with
+    its noise cut by about 2h - 1 and no lag (h = 1 is the plain difference). Near the end of
+    rows [start, stop) h shrinks so that no target reaches beyond them.
+    """
     feats = np.stack([column_array(frame, c) for c in inputs], axis=1)
     nu = np.stack([column_array(frame, d) for d in dofs], axis=1)
     stop = len(frame) if stop is None else stop
@@ -62,15 +72,18 @@ def windows_of_test(frame, inputs: list[str], dofs: list[str], window: int, name
     state = np.stack([column_array(frame, c) if c in frame.columns else np.zeros(len(frame))
                       for c in STATE], axis=1)
     rudders = np.stack([column_array(frame, c) for c in RUDDERS], axis=1)
+    if smoothing < 1:
+        raise SampleError(f"model.target_smoothing={smoothing} must be >= 1")
+    h = np.minimum(np.minimum(smoothing, stop - 1 - ks), ks + 1)
+    increment = (nu[ks + h] - nu[ks + 1 - h]) / (2 * h - 1)[:, None]
     return Windows(x=feats[idx], nu_now=nu[ks], nu_next=nu[ks + 1], test=np.zeros(ks.size, int),
-                   k=ks, state=state[ks], rudders=rudders[ks])
+                   k=ks, state=state[ks], rudders=rudders[ks], increment=increment)
 
 
 def concat(parts: list[Windows]) -> Windows:
     for i, p in enumerate(parts):
         p.test = np.full(p.k.size, i)
-    return Windows(*(np.concatenate([getattr(p, f) for p in parts])
-                     for f in ("x", "nu_now", "nu_next", "test", "k", "state", "rudders")))
+    return Windows(*(np.concatenate([getattr(p, f) for p in parts]) for f in FIELDS))
 
 
 def every_nth(w: Windows, stride: int) -> Windows:
@@ -78,14 +91,13 @@ def every_nth(w: Windows, stride: int) -> Windows:
     if stride < 1:
         raise SampleError(f"train.window_stride={stride} must be >= 1")
     sl = slice(None, None, stride)
-    return Windows(*(getattr(w, f)[sl] for f in ("x", "nu_now", "nu_next", "test", "k", "state",
-                                                  "rudders")))
+    return Windows(*(getattr(w, f)[sl] for f in FIELDS))
 
 
 def target_of(w: Windows, target: str) -> np.ndarray:
     """(N, D) physical target: increment nu_{k+1} - nu_k, or the next value nu_{k+1}."""
     if target == "increment":
-        return w.nu_next - w.nu_now
+        return w.nu_next - w.nu_now if w.increment is None else w.increment.copy()
     if target == "next":
         return w.nu_next.copy()
     raise SampleError(f"model.target {target!r} is not one of {TARGETS}")
@@ -160,7 +172,7 @@ class Envelope:
 
 
 def split_training_tests(tables: dict, inputs: list[str], dofs: list[str], window: int,
-                         es_fraction: float) -> tuple[Windows, Windows]:
+                         es_fraction: float, smoothing: int = 1) -> tuple[Windows, Windows]:
     """Fit / early-stopping samples from the training tests: the last ``es_fraction`` of every test
     (time-contiguous, so overlapping windows never straddle the two) is held out for early stopping."""
     if not 0.0 < es_fraction < 0.9:
@@ -169,10 +181,37 @@ def split_training_tests(tables: dict, inputs: list[str], dofs: list[str], windo
     for name, frame in tables.items():
         n = len(frame)
         cut = int(round(n * (1.0 - es_fraction)))
-        fit.append(windows_of_test(frame, inputs, dofs, window, name, 0, cut))
-        es.append(windows_of_test(frame, inputs, dofs, window, name, cut - window + 1, n))
+        fit.append(windows_of_test(frame, inputs, dofs, window, name, 0, cut, smoothing))
+        es.append(windows_of_test(frame, inputs, dofs, window, name, cut - window + 1, n,
+                                  smoothing))
     return concat(fit), concat(es)
 
 
+def segments_of_test(frame, inputs: list[str], window: int, horizon: int, start: int = 0,
+                     stop: int | None = None, stride: int = 1) -> np.ndarray:
+    """(N, W + H, F) raw input segments of one test for H-step rollouts, all inside rows
+    [start, stop): a segment's first W rows are the initial window, the next H its targets."""
+    feats = np.stack([column_array(frame, c) for c in inputs], axis=1)
+    stop = len(frame) if stop is None else stop
+    starts = np.arange(start, stop - window - horizon + 1, max(int(stride), 1))
+    if starts.size == 0:
+        return np.zeros((0, window + horizon, len(inputs)))
+    return feats[starts[:, None] + np.arange(window + horizon)[None, :]]
+
+
+def split_training_segments(tables: dict, inputs: list[str], window: int, horizon: int,
+                            es_fraction: float, stride: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fit / early-stopping rollout segments, cut where ``split_training_tests`` cuts: a fit
+    segment ends before the cut, an early-stopping one predicts only rows after it."""
+    fit, es = [], []
+    for frame in tables.values():
+        cut = int(round(len(frame) * (1.0 - es_fraction)))
+        fit.append(segments_of_test(frame, inputs, window, horizon, 0, cut, stride))
+        es.append(segments_of_test(frame, inputs, window, horizon, max(cut - window, 0),
+                                   len(frame), stride))
+    return np.concatenate(fit), np.concatenate(es)
+
+
 __all__ = ["NU", "Windows", "Scaler", "Envelope", "windows_of_test", "concat", "target_of",
-           "split_training_tests", "check_inputs", "SampleError", "TARGETS", "INPUT_COLUMNS"]
+           "split_training_tests", "segments_of_test", "split_training_segments", "check_inputs",
+           "SampleError", "TARGETS", "INPUT_COLUMNS"]

@@ -77,3 +77,60 @@ class DTCNModule(pl.LightningModule):
 
     def configure_optimizers(self):
         return torch.optim.Adam(self.parameters(), lr=self.lr, weight_decay=self.weight_decay)
+
+
+def rollout(model: torch.nn.Module, segments: torch.Tensor, window: int, column: int,
+            gain: float, offset: float, increment: bool) -> torch.Tensor:
+    """Self-fed H-step prediction of one DOF (the other inputs from the data, teacher-forced).
+
+    ``segments`` (B, W + H, F) scaled inputs; the model's DOF sits in input ``column``. Each step
+    the window's DOF column is the model's own past (data for the first W rows), and the next
+    scaled value is ``own + gain * out + offset`` (increment target) or ``gain * out + offset``
+    (next-value target), ``gain``/``offset`` mapping the scaled target to the scaled input.
+    Returns (B, H): the predicted scaled DOF at rows W .. W + H - 1.
+    """
+    horizon = segments.shape[1] - window
+    mask = torch.zeros(segments.shape[-1], dtype=segments.dtype, device=segments.device)
+    mask[column] = 1.0
+    own = segments[:, :window, column]
+    preds = []
+    for h in range(horizon):
+        win = segments[:, h:h + window] * (1.0 - mask) + own[:, -window:, None] * mask
+        nxt = gain * model(win) + offset + (own[:, -1] if increment else 0.0)
+        preds.append(nxt)
+        own = torch.cat([own, nxt[:, None]], dim=1)
+    return torch.stack(preds, dim=1)
+
+
+class RolloutDTCNModule(DTCNModule):
+    """Fine-tuning on the multi-step simulation error of one DOF (beyond the paper).
+
+    At 25 Hz a one-step increment is mostly sensor noise, so the one-step loss hardly sees the small
+    bias that, fed back 25 times a second, makes a free-running simulation drift. The loss here is
+    the mean squared error of an H-step self-fed rollout (``rollout``) in scaled state units; the
+    validation RMSE is in the DOF's physical units.
+    """
+
+    def __init__(self, cfg: DTCNConfig, lr: float, weight_decay: float, window: int, column: int,
+                 gain: float, offset: float, increment: bool, state_std: float):
+        super().__init__(cfg, lr, weight_decay, state_std)
+        self.rollout_args = dict(window=int(window), column=int(column), gain=float(gain),
+                                 offset=float(offset), increment=bool(increment))
+
+    def _loss(self, batch):
+        seg, y = batch
+        return torch.nn.functional.mse_loss(rollout(self.model, seg, **self.rollout_args), y)
+
+    def training_step(self, batch, batch_idx):
+        loss = self._loss(batch)
+        if not torch.isfinite(loss):
+            raise TrainingDiverged(f"rollout loss is {loss.item()} at epoch {self.current_epoch} "
+                                   f"(lr={self.lr:g}, weight_decay={self.weight_decay:g})")
+        self.log("train_loss", loss, on_step=False, on_epoch=True, batch_size=len(batch[0]))
+        return loss
+
+    def validation_step(self, batch, batch_idx):
+        mse = self._loss(batch)
+        self.log("val_loss", mse, on_step=False, on_epoch=True, batch_size=len(batch[0]))
+        self.log("val_rmse", torch.sqrt(mse) * self.y_std, on_step=False, on_epoch=True,
+                 batch_size=len(batch[0]))

@@ -18,7 +18,9 @@ def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
             "hparams": result.hparams, "val_rmse": result.val_rmse, "epochs": result.epochs,
             "best_epoch": result.best_epoch, "history_val_rmse": result.history,
             "wall_s": result.wall_s, "inputs": data.inputs, "window": data.window,
-            "target": data.target, "data_hash": data_hash}
+            "target": data.target, "data_hash": data_hash,
+            "rollout": {"rmse": result.rollout_rmse, "epochs": result.rollout_epochs,
+                        "kept": result.rollout_kept, "history_rmse": result.rollout_history}}
     (folder / "model.json").write_text(json.dumps(info, indent=2))
 
 

@@ -59,7 +59,7 @@ def _paper_table9() -> pd.DataFrame:
 
 def summarise_accuracy(frame: pd.DataFrame) -> pd.DataFrame:
     """Table 6 in the paper's shape: per method and mode, each metric averaged over the test set."""
-    keys = [c for c in ("method", "mode") if c in frame.columns]
+    keys = [c for c in ("reference", "method", "mode") if c in frame.columns]
     if not keys or "dof" not in frame.columns:
         return frame
     metrics = [m for m in ("rmse", "r2", "smape") if m in frame.columns]

@@ -10,6 +10,9 @@ import numpy as np
 
 from auvid import artifacts, tracking
 
+REFERENCES = ("denoised", "truth")
+CEILING = "truth-ceiling"
+
 
 def run(cfg, *subcommands) -> None:
     import pandas as pd
@@ -24,17 +27,28 @@ def run(cfg, *subcommands) -> None:
     ev = cfg.evaluate
     models_dir = Path(cfg.paths.models)
     meta = read_manifest(models_dir)
-    reference = str(ev.reference)
-    if reference not in ("denoised", "truth"):
-        raise ValueError(f"evaluate.reference={reference!r} must be 'denoised' or 'truth'")
-    # score against the kind of data the models were trained on, or the clean truth
-    data_dir = Path(meta["source"]) if reference == "denoised" else Path(cfg.paths.truth)
+    references = list(ev.references)
+    bad = [r for r in references if r not in REFERENCES]
+    if bad or not references:
+        raise ValueError(f"evaluate.references={references}: each must be one of {REFERENCES}")
+    # The models see the kind of data they were trained on (the denoised set); their predictions
+    # are scored against that and, where it exists (simulated data), against the clean truth.
+    data_dir = Path(meta["source"])
     manifest, tables = read_dataset(data_dir, split="validation")
     if not tables:
         raise ValueError(f"{data_dir}/manifest.json lists no validation test")
     truth = None
     if (Path(cfg.paths.truth) / "manifest.json").is_file():
         truth = read_dataset(Path(cfg.paths.truth), split="validation")[1]
+        if set(truth) != set(tables):
+            truth = None  # the truth of another dataset (e.g. imported logs have none)
+    ref_tables = {"denoised": tables, "truth": truth}
+    skipped = [r for r in references if ref_tables[r] is None]
+    references = [r for r in references if ref_tables[r] is not None]
+    if not references:
+        raise ValueError(f"evaluate.references={list(ev.references)}: no truth dataset in "
+                         f"{cfg.paths.truth} for the validation tests of {data_dir}")
+    reference = references[0]  # figures, Table 7 and the headline metrics use the first
     wanted = list(ev.methods)
     missing = [m for m in wanted if m not in meta["methods"]]
     if any(m in DTCN_METHODS for m in wanted):
@@ -45,7 +59,17 @@ def run(cfg, *subcommands) -> None:
     predictors = {m: load_predictor(models_dir, m)[0] for m in wanted if m in meta["methods"]}
     modes = list(ev.modes)
     preds = accuracy.predict_all(predictors, meta, tables, modes)
-    acc = accuracy.accuracy_table(preds, tables, meta["dofs"], meta["window"], reference)
+    scored = dict(preds)
+    if truth is not None:
+        # The simulator's clean states as if they were a model's free run: the best any model can
+        # score against the noisy reference (its ceiling); against the truth it would be perfect.
+        from auvid.evaluation.freerun import test_arrays
+
+        scored[CEILING] = {n: accuracy.Prediction(CEILING, n, free=test_arrays(truth[n])[0])
+                           for n in tables}
+    acc = pd.concat([accuracy.accuracy_table(scored, ref_tables[r], meta["dofs"], meta["window"], r)
+                     for r in references], ignore_index=True)
+    acc = acc[~((acc.method == CEILING) & (acc.reference == "truth"))].reset_index(drop=True)
     summary = accuracy.summary_table(acc)
     notes = []
     for m in missing:
@@ -56,15 +80,20 @@ def run(cfg, *subcommands) -> None:
     summary["note"] = ""
     if notes:
         summary = pd.concat([summary, pd.DataFrame(notes)], ignore_index=True)
-    improvement = accuracy.improvement_table(acc, [tuple(p) for p in ev.improvement_pairs])
+    primary = acc[acc.reference == reference]
+    improvement = accuracy.improvement_table(primary, [tuple(p) for p in ev.improvement_pairs])
     osa = accuracy.overshoot_table(preds, tables, manifest, reference, truth)
     tdir, fdir = Path(cfg.paths.tables), artifacts.figure_dir(cfg, "identification")
     outputs = {
         "table6_accuracy.csv": acc, "table6_summary.csv": summary,
         "table6_improvement.csv": improvement, "table7_overshoot.csv": osa,
     }
-    metrics = must_show(acc, osa, meta["dofs"], missing,
-                        {t.name: t.kind for t in manifest.tests})
+    kinds = {t.name: t.kind for t in manifest.tests}
+    metrics = must_show(primary, osa, meta["dofs"], missing, kinds)
+    metrics["reference"] = reference
+    for r in references[1:]:
+        metrics[f"against_{r}"] = must_show(acc[acc.reference == r], osa, meta["dofs"], missing,
+                                            kinds)
     metrics["wall_s"] = time.perf_counter() - t0
     figures = []
     if ev.figures:
@@ -74,15 +103,15 @@ def run(cfg, *subcommands) -> None:
             figures.append(fg.state_panels(tables[n], preds, n, fdir))
         figures.append(fg.trajectories(tables, preds, fdir))
         for mode in modes:
-            figures.append(fg.r2_radar(summary[summary["mode"] != "-"], mode, meta["dofs"], fdir))
-            figures.append(fg.smape_bars(summary[summary["mode"] != "-"], mode, meta["dofs"],
-                                         fdir))
+            shown = summary[(summary["mode"] != "-") & (summary["reference"] == reference)]
+            figures.append(fg.r2_radar(shown, mode, meta["dofs"], fdir))
+            figures.append(fg.smape_bars(shown, mode, meta["dofs"], fdir))
         if "one-step" in modes:
             figures.append(fg.error_violins(tables, preds, "u", meta["dofs"], fdir))
         if "free-running" in modes:
             figures.append(fg.roll_rate_errors(tables, preds, fdir))
     with tracking.stage_run(cfg, "evaluate", tags={"data_hash": meta["data_hash"],
-                                                    "reference": reference}):
+                                                    "reference": ",".join(references)}):
         import mlflow
 
         tracking.log_config(cfg, ["evaluate"])
@@ -96,6 +125,8 @@ def run(cfg, *subcommands) -> None:
     print(f"[evaluate] tables -> {tdir}/ ({', '.join(outputs)}); metrics -> "
           f"{Path(cfg.paths.metrics) / 'evaluate.json'}; {len(figures)} figures -> {fdir}/; "
           f"{time.perf_counter() - t0:.1f} s")
+    if skipped:
+        print(f"[evaluate] references {skipped} skipped: no truth dataset for these tests")
     if missing:
         print(f"[evaluate] not in the tables (not trained): {missing}")
 

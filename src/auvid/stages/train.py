@@ -107,9 +107,15 @@ def run(cfg, *subcommands) -> None:
                 summary.append({"method": method, "dof": d,
                                 "tuned": method == "dbo-dtcn" and d in (tuned or {}),
                                 "es_rmse": res.val_rmse,
-                                "epochs": res.epochs, "wall_s": res.wall_s, **res.hparams})
+                                "epochs": res.epochs, "wall_s": res.wall_s,
+                                "rollout_rmse": res.rollout_rmse,
+                                "rollout_epochs": res.rollout_epochs,
+                                "rollout_kept": res.rollout_kept, **res.hparams})
+                multi = "" if res.rollout_rmse is None else (
+                    f"; {res.rollout_epochs} rollout epochs, multi-step RMSE "
+                    f"{res.rollout_rmse:.5g}{'' if res.rollout_kept else ' (not better: one-step weights kept)'}")
                 print(f"[train] {method:9s} {d}: early-stopping RMSE {res.val_rmse:.5g} "
-                      f"({res.epochs} epochs, {res.wall_s:.1f} s)")
+                      f"({res.epochs} epochs{multi}, {res.wall_s:.1f} s)")
             methods_meta[method] = {"kind": "dtcn",
                                     "hparams": {d: per_dof[d] for d in dofs},
                                     "tuned_dofs": [d for d in dofs if method == "dbo-dtcn"
@@ -199,6 +205,11 @@ def _log_models(cfg, results, datas, data_hash) -> None:
                                     "windows_per_s": res.windows_per_s})
                 for i, v in enumerate(res.history):
                     mlflow.log_metric("val_rmse", v, step=i)
+                if res.rollout_rmse is not None:
+                    mlflow.log_metrics({"rollout_rmse": res.rollout_rmse,
+                                        "rollout_kept": int(res.rollout_kept)})
+                    for i, v in enumerate(res.rollout_history):
+                        mlflow.log_metric("rollout_val_rmse", v, step=i)
                 name = f"{cfg.study_name}-dtcn-{d}" if reg.register else None
                 info = tracking.log_torch_model(res.model, name=f"{method}-{d}",
                                                 input_example=datas[d].x_es[:2],
