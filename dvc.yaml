@@ -3,7 +3,10 @@
 # the params sections it depends on, so changing one parameter reruns only what depends on it.
 stages:
   simulate:
-    cmd: auvid simulate --params params.yaml
+    # The simulated campaign always goes to data/raw + data/truth; paths.raw / paths.truth name the
+    # dataset the later stages read: this one by default, or your imported logs (README, "Your own
+    # data"), which may not be an output of this stage as well.
+    cmd: auvid simulate --params params.yaml paths.raw=data/raw paths.truth=data/truth
     deps:
       - src/auvid/vehicle
       - src/auvid/data
@@ -14,8 +17,8 @@ stages:
       - maneuvers
       - simulate
     outs:
-      - ${paths.raw}
-      - ${paths.truth}
+      - data/raw
+      - data/truth
       - ${paths.figures}/simulate:
           cache: false
     metrics:

@@ -1,4 +1,4 @@
-# smoke profile of the follow stage: two currents, pure LOS only, a short time limit
+# smoke profile of the follow stage: two currents, pure LOS only, the first 10 s of the route
 defaults:
   - default
   - _self_
@@ -7,4 +7,4 @@ guidance:
   physics: [los]
 currents:
   speeds_kn: [0.0, 0.5]
-time_limit_s: 30.0
+time_limit_s: 10.0

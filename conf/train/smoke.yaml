@@ -1,13 +1,13 @@
-# smoke profile of the train stage: the default with smaller/larger budgets
+# smoke profile of the train stage: tiny budgets; no SVR (its one-row predictions were a quarter of
+# the smoke evaluate stage's free-running time under cProfile)
 defaults:
   - default
   - _self_
 max_epochs: 2
-window_stride: 8
+window_stride: 16
 patience: 1
 batch_size: 256
-svr:
-  max_samples: 300
+baselines: [persistence, arx, rf, mechanistic]
 rf:
   n_estimators: 8
   max_depth: 8

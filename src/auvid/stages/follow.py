@@ -86,6 +86,10 @@ def _learned_plant(cfg):
         plant = load_ensemble(Path(cfg.paths.models), method=str(cfg.follow.learned_method))
     except FileNotFoundError as exc:
         return None, str(exc)
+    import torch
+
+    # small batched steps: a second thread on the two shared cores made a step ~20x slower
+    torch.set_num_threads(int(cfg.follow.get("num_threads", 1)))
     plant.batched = True  # it steps (B, 12) states: all currents in one batch
     return plant, ""
 

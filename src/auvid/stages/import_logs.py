@@ -10,8 +10,6 @@ from pathlib import Path
 
 
 def run(cfg, *subcommands: str) -> None:
-    import mlflow
-
     from auvid import tracking
     from auvid.data.importer import ImportSettings, import_logs
     from auvid.data.schema import write_dataset
@@ -36,7 +34,7 @@ def run(cfg, *subcommands: str) -> None:
                 figures.append(plot_test(tables[info.name], f"{info.name} ({info.kind}, {info.split})",
                                          folder / f"{info.name}.png", dofs=info.extra.get("dofs")))
             print(f"[import] {len(figures)} figures in {folder}/")
-        mlflow.log_metrics({"tests": len(tables), "rows": sum(len(t) for t in tables.values())})
-        mlflow.log_param("dofs", ",".join(manifest.dofs))
+        tracking.log_metrics({"tests": len(tables), "rows": sum(len(t) for t in tables.values())})
+        tracking.log_param("dofs", ",".join(manifest.dofs))
         tracking.log_files([Path(out) / "manifest.json"], "import")
         tracking.log_files(figures, "import/figures")

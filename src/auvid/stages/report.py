@@ -9,32 +9,10 @@ from auvid.artifacts import atomic_write_text, git_commit
 from auvid.reporting.study import build, dvc_lock_hashes
 
 
-def stage_runs(cfg) -> tuple[str | None, list[dict]]:
-    """The study's MLflow experiment id and, per stage, its latest top-level run."""
-    import mlflow
-
-    exp = mlflow.get_experiment_by_name(str(cfg.study_name))
-    if exp is None:
-        return None, []
-    runs = mlflow.search_runs([exp.experiment_id], output_format="list",
-                              order_by=["attributes.start_time DESC"], max_results=5000)
-    latest: dict[str, dict] = {}
-    for run in runs:
-        tags = run.data.tags
-        stage = tags.get("stage")
-        if not stage or "mlflow.parentRunId" in tags or stage in latest:
-            continue
-        end = run.info.end_time or run.info.start_time
-        latest[stage] = {"stage": stage, "run_id": run.info.run_id,
-                         "status": run.info.status,
-                         "wall_s": round((end - run.info.start_time) / 1000.0, 1)}
-    return exp.experiment_id, sorted(latest.values(), key=lambda r: r["stage"])
-
-
 def run(cfg, *subcommands: str) -> None:
     out_dir = Path(cfg.report.get("out_dir", "reports"))
     with tracking.stage_run(cfg, "report") as run_:
-        experiment_id, stages = stage_runs(cfg)
+        experiment_id, stages = tracking.latest_stage_runs(cfg)
         provenance = {
             "profile": cfg.study.profile,
             "study": cfg.study_name,

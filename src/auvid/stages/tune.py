@@ -109,9 +109,12 @@ def open_study(cfg, t: dict, sampler: str, dof: str, key: str):
 def dtcn_objective(cfg, t: dict, dof: str):
     """Objective of one DOF's study: the DTCN's early-stopping RMSE (physical units)."""
     import optuna
+    import torch
 
     from auvid.models.training import fit_dof, prepare_dof_data
 
+    # one torch thread per parallel trial (imported here: a study already at budget needs no torch)
+    torch.set_num_threads(1 if int(t["n_jobs"]) > 1 else int(cfg.train.get("num_threads", 1) or 1))
     data = prepare_dof_data(cfg, dof)
     space = t["distributions"]
 
@@ -132,74 +135,45 @@ def suggest(trial, space: dict) -> dict:
                 else trial.suggest_float(n, d.low, d.high, log=d.log)) for n, d in space.items()}
 
 
-# -- MLflow: parent run per study, nested run per trial --------------------------------------------
+# -- MLflow: parent run per study, nested run per trial (auvid.tracking.StudyRun) ----------------
 class StudyLog:
-    """Logs a study to MLflow from any worker: finds (or makes) the study's parent run."""
+    """Logs a study's trials to its MLflow parent run, from any worker; a progress bar on a TTY."""
 
-    def __init__(self, cfg, sampler: str, dof: str, name: str, url: str):
-        import mlflow
-
+    def __init__(self, cfg, sampler: str, dof: str, name: str, url: str, n_trials: int, done: int):
         from auvid import tracking
-        from auvid.tracking import base_tags
 
-        tracking.setup(cfg)
-        self.client = mlflow.MlflowClient()
-        exp = self.client.get_experiment_by_name(str(cfg.study_name))
-        self.exp_id = exp.experiment_id
-        found = self.client.search_runs([self.exp_id], f"tags.optuna_study = '{name}' and tags.role = 'study'",
-                                        max_results=1)
-        tags = base_tags(cfg, "tune") | {"sampler": sampler, "dof": dof, "study": str(cfg.study_name),
-                                         "optuna_study": name, "role": "study",
-                                         "optuna_storage": _redacted(url)}
-        if found:
-            self.run_id = found[0].info.run_id
-        else:
-            run = self.client.create_run(self.exp_id, run_name=f"tune-{sampler}-{dof}", tags=tags)
-            self.run_id = run.info.run_id
-            self.client.log_batch(self.run_id, params=_params(
-                {"sampler": sampler, "dof": dof, "optuna_study": name}))
-        self.tags = tags
-        self.best = math.inf
-        self.start = time.perf_counter()
+        self.run = tracking.StudyRun(
+            cfg, "tune", name, run_name=f"tune-{sampler}-{dof}",
+            tags={"sampler": sampler, "dof": dof, "optuna_storage": _redacted(url)},
+            params={"sampler": sampler, "dof": dof, "optuna_study": name})
+        self.run_id = self.run.run_id
+        self.bar = _progress(n_trials, done, f"tune {sampler}/{dof}")
 
     def trial(self, study, trial) -> None:
-        from mlflow.entities import Metric, Param
-
-        now = int(time.time() * 1000)
-        run = self.client.create_run(self.exp_id, run_name=f"trial-{trial.number}", tags=self.tags | {
-            "mlflow.parentRunId": self.run_id, "role": "trial", "state": trial.state.name,
-            "trial_number": str(trial.number)})
         dur = ((trial.datetime_complete - trial.datetime_start).total_seconds()
-               if trial.datetime_complete and trial.datetime_start else float("nan"))
-        metrics = [Metric("duration_s", dur, now, 0)]
-        if trial.value is not None:
-            metrics.append(Metric("value", float(trial.value), now, 0))
-        self.client.log_batch(run.info.run_id, metrics=metrics,
-                              params=[Param(k, str(v)) for k, v in trial.params.items()])
-        self.client.set_terminated(run.info.run_id, "FINISHED" if trial.state.name == "COMPLETE" else "FAILED")
-        try:
-            best = study.best_value
-        except ValueError:  # no complete trial yet
-            best = math.inf
-        if math.isfinite(best):
-            self.client.log_metric(self.run_id, "best_value", best, now, step=trial.number)
+               if trial.datetime_complete and trial.datetime_start else math.nan)
+        self.run.log_trial(trial.number, trial.state.name, trial.value, trial.params, dur,
+                           best=_best(study))
+        if self.bar is not None:
+            self.bar.update(1)
 
     def finish(self, study) -> None:
         from auvid.tuning.hpo import counted
 
-        now = int(time.time() * 1000)
-        self.client.log_metric(self.run_id, "trials_counted", counted(study), now)
-        try:
-            self.client.log_metric(self.run_id, "best_val_rmse", study.best_value, now)
-        except ValueError:
-            pass
-        self.client.set_terminated(self.run_id, "FINISHED")
+        if self.bar is not None:
+            self.bar.close()
+        self.run.finish({"trials_counted": counted(study), "best_val_rmse": _best(study)})
 
 
-def _params(d: dict):
-    from mlflow.entities import Param
+def _progress(total: int, done: int, desc: str):
+    """A tqdm bar over the study's trials on an interactive terminal; None in CI logs and pipes."""
+    from auvid.models.training import progress_bar_wanted
 
-    return [Param(k, str(v)[:500]) for k, v in d.items()]
+    if not progress_bar_wanted():
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, desc=desc, unit="trial", leave=False)
 
 
 def _redacted(url: str) -> str:
@@ -241,10 +215,6 @@ def tune_studies(cfg, t: dict, worker: bool = False, objective_for=None) -> None
         optimize_to_budget,
     )
 
-    if objective_for is None:  # DTCN trials: one torch thread per parallel trial
-        import torch
-
-        torch.set_num_threads(1 if int(t["n_jobs"]) > 1 else int(cfg.train.get("num_threads", 1) or 1))
     key = config_key(cfg, t)
     objectives: dict[str, object] = {}
     for sampler, dof in studies(t):
@@ -260,7 +230,7 @@ def tune_studies(cfg, t: dict, worker: bool = False, objective_for=None) -> None
             continue
         if dof not in objectives:
             objectives[dof] = objective_for(dof) if objective_for else dtcn_objective(cfg, t, dof)
-        log = StudyLog(cfg, sampler, dof, study.study_name, url)
+        log = StudyLog(cfg, sampler, dof, study.study_name, url, int(t["n_trials"]), before)
         start = time.perf_counter()
         ran = optimize_to_budget(study, objectives[dof], int(t["n_trials"]), int(t["n_jobs"]),
                                  on_trial=log.trial)
@@ -329,8 +299,6 @@ def collect(cfg, t: dict) -> None:
         out_metrics = write_json(Path(cfg.paths.metrics) / "tune.json", metrics)
         tracking.log_table(hpo, "sampler_hpo.csv")
         tracking.log_files([out_t5, out_json] + figs)
-        import mlflow
-
-        mlflow.log_metrics({k: v for k, v in metrics.items() if math.isfinite(v)})
+        tracking.log_metrics(metrics)
     print(hpo.pivot(index="dof", columns="sampler", values="best_val_rmse").to_string())
     print(f"[tune] wrote {out_hpo}, {out_t5}, {out_json}, {out_metrics} and {len(figs)} figures under {figures}")

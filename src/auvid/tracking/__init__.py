@@ -196,3 +196,105 @@ def log_torch_model(model, name: str, input_example, registered_model_name: str 
         pip_requirements=TORCH_PIP_REQUIREMENTS, registered_model_name=registered_model_name,
         serialization_format="pickle",
     )
+
+
+def log_metrics(metrics: dict[str, float], step: int | None = None) -> None:
+    """Log the finite values of ``metrics`` to the active run (MLflow refuses NaN/inf in some stores)."""
+    import math
+
+    import mlflow
+
+    mlflow.log_metrics({k: float(v) for k, v in metrics.items() if math.isfinite(float(v))}, step=step)
+
+
+def log_param(key: str, value: Any) -> None:
+    import mlflow
+
+    mlflow.log_param(key, str(value)[:500])
+
+
+def latest_stage_runs(cfg) -> tuple[str | None, list[dict]]:
+    """The study's experiment id and, per stage, its latest top-level run (id, status, wall time)."""
+    from mlflow import MlflowClient
+
+    client = MlflowClient(tracking_uri(cfg))  # the configured store, whatever the process set before
+    exp = client.get_experiment_by_name(str(cfg.study_name))
+    if exp is None:
+        return None, []
+    runs = client.search_runs([exp.experiment_id], order_by=["attributes.start_time DESC"],
+                              max_results=5000)
+    latest: dict[str, dict] = {}
+    for run in runs:
+        tags = run.data.tags
+        stage = tags.get("stage")
+        if not stage or "mlflow.parentRunId" in tags or stage in latest:
+            continue
+        end = run.info.end_time or run.info.start_time
+        latest[stage] = {"stage": stage, "run_id": run.info.run_id, "status": run.info.status,
+                         "wall_s": round((end - run.info.start_time) / 1000.0, 1)}
+    return exp.experiment_id, sorted(latest.values(), key=lambda r: r["stage"])
+
+
+class StudyRun:
+    """The MLflow parent run of one Optuna study, shared by every process that works on the study.
+
+    The parent run is found by its tags ``optuna_study=<study>`` and ``role=study`` (or created,
+    with ``tags`` and ``params``), so workers on several machines log into the same run; each
+    trial becomes a nested run (tags ``role=trial``, ``state``, ``trial_number``) and the study's
+    best value so far is the parent's metric ``best_value`` with ``step`` = trial number. Uses
+    MlflowClient calls with explicit run ids: thread-safe for parallel trials (no active run).
+    """
+
+    def __init__(self, cfg, stage: str, study: str, run_name: str, tags: dict[str, Any],
+                 params: dict[str, Any] | None = None):
+        from mlflow import MlflowClient
+
+        self._client = MlflowClient(setup(cfg))
+        self.experiment_id = self._client.get_experiment_by_name(str(cfg.study_name)).experiment_id
+        self.tags = base_tags(cfg, stage) | {k: str(v) for k, v in tags.items()} | {
+            "optuna_study": study, "role": "study"}
+        found = self._client.search_runs(
+            [self.experiment_id], f"tags.optuna_study = '{study}' and tags.role = 'study'",
+            max_results=1)
+        if found:
+            self.run_id = found[0].info.run_id
+        else:
+            self.run_id = self._client.create_run(self.experiment_id, run_name=run_name,
+                                                  tags=self.tags).info.run_id
+            self._client.log_batch(self.run_id, params=_param_list(params or {}))
+
+    def log_trial(self, number: int, state: str, value: float | None, params: dict[str, Any],
+                  duration_s: float, best: float | None = None) -> str:
+        """One finished trial as a nested run; ``best``: the study's best value after it."""
+        import math
+
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        run_id = self._client.create_run(self.experiment_id, run_name=f"trial-{number}", tags=self.tags | {
+            "mlflow.parentRunId": self.run_id, "role": "trial", "state": state,
+            "trial_number": str(number)}).info.run_id
+        metrics = [Metric("duration_s", float(duration_s), now, 0)]
+        if value is not None:
+            metrics.append(Metric("value", float(value), now, 0))
+        self._client.log_batch(run_id, metrics=metrics, params=_param_list(params))
+        self._client.set_terminated(run_id, "FINISHED" if state == "COMPLETE" else "FAILED")
+        if best is not None and math.isfinite(best):
+            self._client.log_metric(self.run_id, "best_value", float(best), now, step=number)
+        return run_id
+
+    def finish(self, metrics: dict[str, float]) -> None:
+        """Final metrics of this process's share of the study; marks the parent run finished."""
+        import math
+
+        now = int(time.time() * 1000)
+        for k, v in metrics.items():
+            if v is not None and math.isfinite(float(v)):
+                self._client.log_metric(self.run_id, k, float(v), now)
+        self._client.set_terminated(self.run_id, "FINISHED")
+
+
+def _param_list(params: dict[str, Any]):
+    from mlflow.entities import Param
+
+    return [Param(k, str(v)[:500]) for k, v in params.items()]
