@@ -40,6 +40,12 @@ def test_train_then_evaluate(tiny_study):
     with pytest.raises(FileNotFoundError, match="dbo-dtcn"):
         load_ensemble(tiny_study / "models", "dbo-dtcn")
 
+    summary = pd.read_csv(tiny_study / "reports/tables/train_summary.csv")
+    dtcn = summary[summary.method == "dtcn"]
+    # every row's es_rmse is the one-step RMSE of the next state (comparable across methods)
+    assert dtcn.es_rmse.notna().all() and dtcn.es_rmse_target.notna().all()
+    assert summary[summary.method == "persistence"].es_rmse_target.isna().all()
+
     evaluate.run(cfg)
     acc = pd.read_csv(tiny_study / "reports/tables/table6_accuracy.csv")
     assert list(acc.columns[:7]) == ["method", "mode", "test", "dof", "rmse", "r2", "smape"]

@@ -116,6 +116,13 @@ def run(cfg, *subcommands) -> None:
                     f"{res.rollout_rmse:.5g}{'' if res.rollout_kept else ' (not better: one-step weights kept)'}")
                 print(f"[train] {method:9s} {d}: early-stopping RMSE {res.val_rmse:.5g} "
                       f"({res.epochs} epochs{multi}, {res.wall_s:.1f} s)")
+            # the same one-step RMSE of the next state as the baselines' rows (the training
+            # target may be a smoothed increment, whose RMSE is `es_rmse_target`)
+            plain = es_rmse(baselines.DTCNPredictor(method, [results[method][d].model for d in dofs],
+                                                    dofs, first.scaler, first.target), first)
+            for row in summary:
+                if row["method"] == method:
+                    row["es_rmse_target"], row["es_rmse"] = row["es_rmse"], plain[row["dof"]]
             methods_meta[method] = {"kind": "dtcn",
                                     "hparams": {d: per_dof[d] for d in dofs},
                                     "tuned_dofs": [d for d in dofs if method == "dbo-dtcn"
@@ -201,7 +208,7 @@ def _log_models(cfg, results, datas, data_hash) -> None:
                                     tags={"method": method, "dof": d, "data_hash": data_hash}):
                 mlflow.log_params({**res.hparams, "method": method, "dof": d,
                                    "data_hash": data_hash, "epochs_run": res.epochs})
-                mlflow.log_metrics({"es_rmse": res.val_rmse, "train_wall_s": res.wall_s,
+                mlflow.log_metrics({"es_rmse_target": res.val_rmse, "train_wall_s": res.wall_s,
                                     "windows_per_s": res.windows_per_s})
                 for i, v in enumerate(res.history):
                     mlflow.log_metric("val_rmse", v, step=i)
