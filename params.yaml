@@ -168,6 +168,37 @@ maneuvers:
     split: validation
     rudder_deg: 20
     duration_full_s: 148
+  extra_tests:
+  - name: vzz_m10_m5
+    kind: vzz
+    split: train
+    rudder_deg: -10
+    check_deg: 5
+    duration_full_s: 161
+  - name: vzz_m20_m10
+    kind: vzz
+    split: train
+    rudder_deg: -20
+    check_deg: 10
+    duration_full_s: 197
+  - name: vzz_10_15
+    kind: vzz
+    split: train
+    rudder_deg: 10
+    check_deg: 15
+    duration_full_s: 197
+  - name: vzz_m15_m20
+    kind: vzz
+    split: train
+    rudder_deg: -15
+    check_deg: 20
+    duration_full_s: 197
+  - name: vzz_15_25
+    kind: vzz
+    split: train
+    rudder_deg: 15
+    check_deg: 25
+    duration_full_s: 197
 simulate:
   max_step_s: 0.02
   approach_s: 1.0
@@ -523,6 +554,7 @@ follow:
   guidance:
     learned:
     - los
+    - ilos
     physics:
     - los
     - ilos

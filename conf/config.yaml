@@ -4,7 +4,7 @@
 defaults:
   - _self_
   - vehicle: remus100
-  - maneuvers: paper
+  - maneuvers: default
   - simulate: default
   - importer: default
   - denoise: default

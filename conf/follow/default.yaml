@@ -4,9 +4,9 @@ plants: [learned, physics]   # learned = identified ensemble from paths.models (
 require_learned: false       # true: a missing ensemble is an error instead of a skip
 learned_method: dbo-dtcn     # dbo-dtcn | dtcn
 # guidance variants per plant: los = pure LOS (the paper), ilos = integral LOS (Borhaug et al. 2008).
-# The learned plant costs ~10x the physics plant per step, so it sails the paper's LOS only.
+# The learned plant costs ~10x the physics plant per step (~1 min per six-current sweep on 2 cores).
 guidance:
-  learned: [los]
+  learned: [los, ilos]
   physics: [los, ilos]
 currents:
   speeds_kn: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]   # paper Sec. 6.2.4

@@ -31,3 +31,5 @@ tests:
   - {name: hzz_10_10, kind: hzz, split: validation, rudder_deg: 10, check_deg: 10, duration_full_s: 178}
   - {name: vzz_10_10, kind: vzz, split: validation, rudder_deg: 10, check_deg: 10, duration_full_s: 197}
   - {name: turn_20, kind: turning, split: validation, rudder_deg: 20, duration_full_s: 148}
+# Tests appended to `tests` (same keys); the default profile adds vertical-plane ones (default.yaml).
+extra_tests: []

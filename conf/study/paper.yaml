@@ -1,6 +1,7 @@
 # @package _global_
 # The paper's budgets (DBO population 4 x 100 iterations, 500 epochs) for a large machine.
 defaults:
+  - override /maneuvers: paper
   - override /simulate: paper
   - override /denoise: paper
   - override /train: paper

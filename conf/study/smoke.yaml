@@ -1,6 +1,7 @@
 # @package _global_
 # The same DAG in under 3 minutes: tiny budgets, run by the integration test.
 defaults:
+  - override /maneuvers: paper   # the paper's 14 tests only: the smoke DAG stays < 3 min
   - override /simulate: smoke
   - override /denoise: smoke
   - override /train: smoke

@@ -113,3 +113,20 @@ def test_custom_rudder_series_is_followed(remus):
     assert res.duration_s == pytest.approx(6.0, abs=0.05)
     assert np.rad2deg(np.interp(1.5, f["t"], f["delta1"])) == pytest.approx(0.0, abs=1e-9)
     assert np.rad2deg(f["delta1"].iloc[-1]) == pytest.approx(8.0, abs=1e-6)
+
+
+def test_default_profile_appends_vertical_tests_and_paper_profile_keeps_table4(repo_root):
+    from auvid.config import compose
+    from auvid.stages.simulate import _specs
+
+    default = _specs(compose([]))
+    paper = _specs(compose(["study=paper"]))
+    assert [s.name for s in paper] == [s.name for s in default[:len(paper)]]
+    extra = default[len(paper):]
+    assert len(paper) == 14 and extra
+    assert all(s.kind == "vzz" and s.split == "train" for s in extra)
+    # larger check angles than the paper's (10/5, 20/10): the pitch settles between reversals
+    assert max(s.check_deg for s in extra) > max(s.check_deg for s in paper if s.kind == "vzz")
+    assert {np.sign(s.rudder_deg) for s in extra} == {-1.0, 1.0}
+    with pytest.raises(ValueError, match=r"maneuvers\.extra_tests\[0\] \(x\).*kind"):
+        _specs(compose(["+maneuvers.extra_tests=[{name: x, kind: loop, split: train}]"]))

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from auvid.cli import main
 from auvid.data.schema import COLUMNS, NU, check_table, read_dataset
@@ -69,10 +70,11 @@ def test_simulate_rejects_an_impossible_config(study_dir, capsys):
 
 
 @pytest.mark.slow
-def test_full_paper_campaign_writes_all_14_tests(study_dir):
+def test_full_default_campaign_writes_the_paper_tests_and_the_extra_ones(study_dir):
     assert main(["simulate", "simulate.figures=false"]) == 0
     manifest, tables = read_dataset(study_dir / "data" / "raw")
-    assert len(tables) == 14 and len(manifest.names("validation")) == 3
+    extra = OmegaConf.load(study_dir / "conf" / "maneuvers" / "default.yaml").extra_tests
+    assert len(tables) == 14 + len(extra) and len(manifest.names("validation")) == 3
     metrics = json.loads((study_dir / "reports" / "metrics" / "maneuvers.json").read_text())
     for info in manifest.tests:
         if info.kind in ("hzz", "vzz"):

@@ -171,16 +171,21 @@ class Envelope:
                    np.asarray(d.get("lo_data", [])), np.asarray(d.get("hi_data", [])))
 
 
+def early_stopping_cut(rows: int, es_fraction: float) -> int:
+    """First row of a training test's early-stopping tail (its last ``es_fraction``)."""
+    if not 0.0 < es_fraction < 0.9:
+        raise SampleError(f"train.early_stopping_fraction={es_fraction} must be in (0, 0.9)")
+    return int(round(rows * (1.0 - es_fraction)))
+
+
 def split_training_tests(tables: dict, inputs: list[str], dofs: list[str], window: int,
                          es_fraction: float, smoothing: int = 1) -> tuple[Windows, Windows]:
     """Fit / early-stopping samples from the training tests: the last ``es_fraction`` of every test
     (time-contiguous, so overlapping windows never straddle the two) is held out for early stopping."""
-    if not 0.0 < es_fraction < 0.9:
-        raise SampleError(f"train.early_stopping_fraction={es_fraction} must be in (0, 0.9)")
     fit, es = [], []
     for name, frame in tables.items():
         n = len(frame)
-        cut = int(round(n * (1.0 - es_fraction)))
+        cut = early_stopping_cut(n, es_fraction)
         fit.append(windows_of_test(frame, inputs, dofs, window, name, 0, cut, smoothing))
         es.append(windows_of_test(frame, inputs, dofs, window, name, cut - window + 1, n,
                                   smoothing))
@@ -205,7 +210,7 @@ def split_training_segments(tables: dict, inputs: list[str], window: int, horizo
     segment ends before the cut, an early-stopping one predicts only rows after it."""
     fit, es = [], []
     for frame in tables.values():
-        cut = int(round(len(frame) * (1.0 - es_fraction)))
+        cut = early_stopping_cut(len(frame), es_fraction)
         fit.append(segments_of_test(frame, inputs, window, horizon, 0, cut, stride))
         es.append(segments_of_test(frame, inputs, window, horizon, max(cut - window, 0),
                                    len(frame), stride))
@@ -213,5 +218,5 @@ def split_training_segments(tables: dict, inputs: list[str], window: int, horizo
 
 
 __all__ = ["NU", "Windows", "Scaler", "Envelope", "windows_of_test", "concat", "target_of",
-           "split_training_tests", "segments_of_test", "split_training_segments", "check_inputs",
+           "split_training_tests", "early_stopping_cut", "segments_of_test", "split_training_segments", "check_inputs",
            "SampleError", "TARGETS", "INPUT_COLUMNS"]

@@ -124,12 +124,19 @@ def prepare_dof_data(cfg, dof: str) -> DofData:
                    es_windows=es, seg_fit=seg_fit, seg_es=seg_es)
 
 
+ROLLOUT_KEYS = {"epochs": int, "horizon": int, "stride": int, "patience": int, "lr_factor": float}
+
+
 def rollout_settings(cfg) -> dict:
-    """``train.rollout`` (multi-step fine-tuning) with its defaults; epochs 0 turns it off."""
+    """``train.rollout`` (multi-step fine-tuning, conf/train/default.yaml); no section or
+    epochs 0 turns it off, otherwise every key must be given (no hidden defaults)."""
     ro = cfg.train.get("rollout") or {}
-    out = {"epochs": int(ro.get("epochs", 0)), "horizon": int(ro.get("horizon", 25)),
-           "stride": int(ro.get("stride", 5)), "patience": int(ro.get("patience", 3)),
-           "lr_factor": float(ro.get("lr_factor", 1.0))}
+    if int(ro.get("epochs", 0)) == 0:
+        return {"epochs": 0}
+    missing = [k for k in ROLLOUT_KEYS if k not in ro]
+    if missing:
+        raise SampleError(f"train.rollout is missing {missing} (needs {list(ROLLOUT_KEYS)})")
+    out = {k: cast(ro[k]) for k, cast in ROLLOUT_KEYS.items()}
     if out["epochs"] < 0 or out["horizon"] < 1 or out["stride"] < 1 or out["lr_factor"] <= 0:
         raise SampleError(f"impossible train.rollout settings {out}: epochs >= 0, horizon >= 1, "
                           "stride >= 1, lr_factor > 0")

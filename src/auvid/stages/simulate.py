@@ -17,10 +17,12 @@ def _specs(cfg):
     from auvid.config import ConfigError
     from auvid.vehicle.maneuvers import ManeuverSpec
 
-    tests = cfg.maneuvers.get("tests") or []
-    if not tests:
+    # extra_tests: appended to the list (the default profile's tests beyond the paper's)
+    specs = [ManeuverSpec.from_config(item, i, key) for key in ("tests", "extra_tests")
+             for i, item in enumerate(cfg.maneuvers.get(key) or [])]
+    if not specs:
         raise ConfigError("maneuvers.tests is empty: list the tests to simulate")
-    return [ManeuverSpec.from_config(item, i) for i, item in enumerate(tests)]
+    return specs
 
 
 def inputs(cfg):

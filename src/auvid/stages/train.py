@@ -99,18 +99,18 @@ def run(cfg, *subcommands) -> None:
                            "tuned_available": tuned is not None})
         results: dict[str, dict] = {}
         for method, per_dof in plans.items():
-            results[method] = {}
+            results[method], rows = {}, []
             for d in dofs:
                 res = fit_dof(cfg, d, per_dof[d], datas[d])
                 results[method][d] = res
                 store.save_dtcn(staging / method / d, res, datas[d], method, data_hash)
-                summary.append({"method": method, "dof": d,
-                                "tuned": method == "dbo-dtcn" and d in (tuned or {}),
-                                "es_rmse": res.val_rmse,
-                                "epochs": res.epochs, "wall_s": res.wall_s,
-                                "rollout_rmse": res.rollout_rmse,
-                                "rollout_epochs": res.rollout_epochs,
-                                "rollout_kept": res.rollout_kept, **res.hparams})
+                rows.append({"method": method, "dof": d,
+                             "tuned": method == "dbo-dtcn" and d in (tuned or {}),
+                             "es_rmse_target": res.val_rmse,
+                             "epochs": res.epochs, "wall_s": res.wall_s,
+                             "rollout_rmse": res.rollout_rmse,
+                             "rollout_epochs": res.rollout_epochs,
+                             "rollout_kept": res.rollout_kept, **res.hparams})
                 multi = "" if res.rollout_rmse is None else (
                     f"; {res.rollout_epochs} rollout epochs, multi-step RMSE "
                     f"{res.rollout_rmse:.5g}{'' if res.rollout_kept else ' (not better: one-step weights kept)'}")
@@ -120,9 +120,7 @@ def run(cfg, *subcommands) -> None:
             # target may be a smoothed increment, whose RMSE is `es_rmse_target`)
             plain = es_rmse(baselines.DTCNPredictor(method, [results[method][d].model for d in dofs],
                                                     dofs, first.scaler, first.target), first)
-            for row in summary:
-                if row["method"] == method:
-                    row["es_rmse_target"], row["es_rmse"] = row["es_rmse"], plain[row["dof"]]
+            summary.extend(row | {"es_rmse": plain[row["dof"]]} for row in rows)
             methods_meta[method] = {"kind": "dtcn",
                                     "hparams": {d: per_dof[d] for d in dofs},
                                     "tuned_dofs": [d for d in dofs if method == "dbo-dtcn"

@@ -39,7 +39,7 @@ class ManeuverSpec:
     extra: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def from_config(cls, item, index: int = 0) -> ManeuverSpec:
+    def from_config(cls, item, index: int = 0, key: str = "tests") -> ManeuverSpec:
         try:
             from omegaconf import DictConfig, OmegaConf
 
@@ -48,7 +48,7 @@ class ManeuverSpec:
         except ImportError:  # pragma: no cover
             pass
         item = dict(item)
-        where = f"maneuvers.tests[{index}] ({item.get('name', '?')})"
+        where = f"maneuvers.{key}[{index}] ({item.get('name', '?')})"
         known = set(cls.__dataclass_fields__) - {"extra"}
         for key in ("name", "kind", "split"):
             if key not in item:

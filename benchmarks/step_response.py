@@ -1,0 +1,77 @@
+"""Constant-fin step responses of the identified ensemble against the physics plant.
+
+    .venv/bin/python benchmarks/step_response.py [--params params.yaml] [--method dbo-dtcn]
+        [--fin delta2] [--deg -20 -10 10 20] [--seconds 2 5 10 20]
+
+Run from a study folder after `dvc repro` (it reads `paths.models`). From the trimmed straight run
+at 10 m both plants hold one fin at each angle (the other at zero) and the script prints pitch,
+heave, pitch rate and depth (delta2) or heading change, yaw rate and sway (delta1) at the given
+times. A learned model whose steady pitch under a held stern plane falls far short of the physics
+plant's cannot follow a descending leg (this is what the extra vertical zigzags of
+conf/maneuvers/default.yaml fix). A state outside the ensemble's training envelope ends that row.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+
+def hold(plant, state0: np.ndarray, rudders: np.ndarray, times: list[float]) -> list[np.ndarray]:
+    """States at ``times`` (s) with ``rudders`` held from ``state0`` (no current)."""
+    batched = bool(getattr(plant, "batched", False))
+    plant.current_ned = np.zeros((1, 3)) if batched else np.zeros(3)
+    plant.reset(state0[None].copy() if batched else state0.copy(), None)
+    out, state, k = [], state0, 0
+    for t in sorted(times):
+        while k * plant.dt < t - 1e-9:
+            state = np.asarray(plant.step(rudders[None] if batched else rudders), float).reshape(12)
+            k += 1
+        out.append(state.copy())
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    from auvid.config import load_params
+    from auvid.stages.follow import _learned_plant, _physics_plant
+    from auvid.vehicle.plant import PlantDiverged
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--method", default="dbo-dtcn")
+    ap.add_argument("--fin", choices=["delta1", "delta2"], default="delta2")
+    ap.add_argument("--deg", type=float, nargs="+", default=[-20.0, -10.0, 10.0, 20.0])
+    ap.add_argument("--seconds", type=float, nargs="+", default=[2.0, 5.0, 10.0, 20.0])
+    args = ap.parse_args(argv)
+    cfg = load_params(args.params, [f"follow.learned_method={args.method}"])
+    physics = _physics_plant(cfg, None)
+    learned, why = _learned_plant(cfg)
+    if learned is None:
+        raise SystemExit(f"no identified ensemble: {why}")
+    state0 = np.asarray(physics.trim_state(10.0), dtype=float).copy()
+    fin = 0 if args.fin == "delta1" else 1
+    print(f"{args.fin} held from the trimmed straight run ({args.method} ensemble vs physics)")
+    for deg in args.deg:
+        rudders = np.zeros(2)
+        rudders[fin] = np.deg2rad(deg)
+        for name, plant in (("physics", physics), (args.method, learned)):
+            try:
+                states = hold(plant, state0, rudders, args.seconds)
+            except PlantDiverged as exc:
+                print(f"  {deg:+6.1f} deg {name:9s} left its envelope: {exc}")
+                continue
+            cells = []
+            for t, s in zip(sorted(args.seconds), states, strict=True):
+                if fin == 1:
+                    cells.append(f"t={t:4.0f} s theta {np.rad2deg(s[10]):+6.1f} deg w {s[2]:+.3f} "
+                                 f"q {s[4]:+.3f} z {s[8]:6.2f}")
+                else:
+                    cells.append(f"t={t:4.0f} s dpsi {np.rad2deg(s[11] - state0[11]):+7.1f} deg "
+                                 f"r {s[5]:+.3f} v {s[1]:+.3f}")
+            print(f"  {deg:+6.1f} deg {name:9s} " + " | ".join(cells))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
