@@ -604,6 +604,7 @@ follow:
   depth_limits_m:
   - 0.5
   - 100.0
+  glide_hold_s: 20.0
   save_every: 5
   output_dir: reports/following
 report:

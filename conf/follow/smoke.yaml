@@ -8,3 +8,4 @@ guidance:
 currents:
   speeds_kn: [0.0, 0.5]
 time_limit_s: 10.0
+glide_hold_s: 10.0

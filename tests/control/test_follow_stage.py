@@ -82,6 +82,13 @@ def test_infeasible_route_is_refused_or_flagged(study_dir):
     follow.run(compose(hairpin))
     errors = pd.read_csv(study_dir / "reports/tables/following_errors.csv")
     assert (errors.route_problems == 1).all() and not errors.reached.any()
+    assert errors.route_notes.str.contains("turning radius 6.0 m").all()
+    # a leg diving more steeply than the physics plant can glide at (here: fins limited to 2 deg)
+    write_route(study_dir, "index,x,y,z\n0,0,0,10\n1,40,0,10\n2,80,0,30\n")
+    steep = ["study=smoke", "follow.plants=[physics]", "follow.autopilot.max_deg=2",
+             "follow.autopilot.signs=[-1,-1]", "follow.time_limit_s=5"]
+    with pytest.raises(follow.RouteInfeasible, match=r"leg 1 \(1->2\) dives at 26.6 deg.*physics plant"):
+        follow.run(compose(steep + ["follow.feasibility=error"]))
 
 
 def test_model_gap_compares_trajectories(toy_plant):

@@ -10,6 +10,7 @@ from auvid.control.following import (
     Autopilot,
     current_vector,
     follow_route,
+    measure_glide_angles,
     measure_turning_radius,
     probe_rudder_signs,
     route_feasibility,
@@ -124,3 +125,49 @@ def test_route_feasibility_flags_tight_turns_depths_and_steep_legs():
     problems = route_feasibility(deep, 10.0, (1.0, 100.0), 30)
     assert any("waypoint 2 depth 150.0" in p for p in problems)
     assert any("steeper" in p for p in problems)
+
+
+class GlidePlant:
+    """Constant surge, no heave; the pitch settles at k * delta2 + bias (first order, time constant
+    tau): a plant with a steady glide angle, as a real vehicle under a held stern plane."""
+
+    batched = False
+
+    def __init__(self, dt=0.1, speed=1.5, k=0.5, bias_deg=0.0, tau=1.0):
+        self.dt, self.speed, self.k, self.bias, self.tau = dt, speed, k, np.deg2rad(bias_deg), tau
+        self.current_ned = np.zeros(3)
+
+    def reset(self, state, rudders=None):
+        self.state = np.asarray(state, dtype=float).reshape(12).copy()
+        self.state[0] = self.speed
+
+    def step(self, rudders):
+        from auvid.vehicle.kinematics import eta_dot
+
+        s = self.state
+        s[4] = (self.k * rudders[1] + self.bias - s[10]) / self.tau  # q = theta_dot (phi = 0)
+        s[6:] += self.dt * eta_dot(s[None, 6:], s[None, :6], np.zeros((1, 3)))[0]
+        return s.copy()
+
+
+def test_glide_angles_are_the_steady_flight_path_angles():
+    dive, climb = measure_glide_angles(GlidePlant(), start_state(), np.deg2rad(20.0), 1.0)
+    assert dive == pytest.approx(10.0, abs=0.2) and climb == pytest.approx(10.0, abs=0.2)
+    # a plant whose stern plane acts the other way round is measured the same once the sign is known
+    flipped = measure_glide_angles(GlidePlant(k=-0.5), start_state(), np.deg2rad(20.0), -1.0)
+    assert flipped == pytest.approx((dive, climb), abs=1e-6)
+    # a nose-up bias: shallower dives, steeper climbs
+    dive_b, climb_b = measure_glide_angles(GlidePlant(bias_deg=3.0), start_state(), np.deg2rad(20.0), 1.0)
+    assert dive_b == pytest.approx(7.0, abs=0.2) and climb_b == pytest.approx(13.0, abs=0.2)
+
+
+def test_route_feasibility_flags_legs_steeper_than_the_plants_glide():
+    route = np.array([[0.0, 0, 10], [100.0, 0, 10], [200.0, 0, 10 + 100 * np.tan(np.deg2rad(10.0))],
+                      [300.0, 0, 10]])
+    assert route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(12.0, 12.0)) == []
+    problems = route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(8.0, 12.0),
+                                 plant_name="learned")
+    assert len(problems) == 1
+    assert "leg 1 (1->2) dives at 10.0 deg" in problems[0] and "learned plant" in problems[0]
+    problems = route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(12.0, 9.0))
+    assert len(problems) == 1 and "leg 2 (2->3) climbs at 10.0 deg" in problems[0]

@@ -270,6 +270,30 @@ def measure_turning_radius(plant, state0, rudder_rad: float, seconds: float = 60
     return float(np.mean(speeds)) / r
 
 
+def measure_glide_angles(plant, state0, stern_plane_rad: float, pitch_sign: float,
+                         seconds: float = 20.0) -> tuple[float, float]:
+    """Steepest steady dive and climb (deg, both >= 0) at full stern plane (no current).
+
+    Holds ``delta2 = -+pitch_sign * stern_plane_rad`` (nose down, then nose up) for ``seconds`` and
+    takes the flight-path angle atan2(dz, horizontal distance) over the last third of the hold: the
+    angle the plant's own kinematics reach (pitch less the angle of attack a heave velocity adds),
+    which is what a descending or climbing leg needs. ``PlantDiverged`` propagates.
+    """
+    angles = []
+    for direction in (-1.0, 1.0):  # -1: nose down (dive), +1: nose up (climb)
+        rudders = np.array([0.0, direction * pitch_sign * stern_plane_rad])
+        state = _prepare(plant, state0)
+        n = int(np.ceil(seconds / float(plant.dt)))
+        track = []
+        for k in range(n):
+            state = np.asarray(plant.step(_shape(plant, rudders)), dtype=float).reshape(-1)
+            if k >= 2 * n // 3:
+                track.append(state[6:9].copy())
+        d = track[-1] - track[0]
+        angles.append(float(np.rad2deg(np.arctan2(-direction * d[2], np.hypot(d[0], d[1])))))
+    return angles[0], angles[1]
+
+
 def _shape(plant, x: np.ndarray) -> np.ndarray:
     return x[None] if is_batched(plant) else x
 
@@ -289,14 +313,17 @@ def _hold(plant, state0, rudders: np.ndarray, seconds: float) -> np.ndarray:
 
 
 def route_feasibility(waypoints, turning_radius_m: float | None, depth_limits_m: tuple[float, float],
-                      max_pitch_deg: float) -> list[str]:
+                      max_pitch_deg: float, glide_deg: tuple[float, float] | None = None,
+                      plant_name: str = "vehicle") -> list[str]:
     """Problems that make a route unfollowable for this vehicle (empty list: none found).
 
     * a turn tighter than the turning circle: at an interior waypoint with turn angle chi the
       largest arc tangent to both legs within the shorter leg has radius L_min / tan(chi / 2);
       below the vehicle's turning radius the vehicle cannot make the corner;
     * a waypoint shallower or deeper than the vehicle's depth limits;
-    * a leg steeper than the largest commanded pitch.
+    * a leg steeper than the largest commanded pitch;
+    * with ``glide_deg`` = (steepest dive, steepest climb) of a plant (``measure_glide_angles``): a
+      leg that descends or climbs more steeply than that plant can at full stern plane.
     """
     wp = check_route(waypoints)
     problems = []
@@ -310,6 +337,13 @@ def route_feasibility(waypoints, turning_radius_m: float | None, depth_limits_m:
         if abs(np.rad2deg(g)) > max_pitch_deg:
             problems.append(f"leg {i} ({i}->{i + 1}) climbs/dives at {np.rad2deg(g):.1f} deg, steeper "
                             f"than the pitch limit {max_pitch_deg:g} deg")
+        elif glide_deg is not None:
+            dive, climb = glide_deg
+            steepest, verb = (climb, "climbs") if g > 0 else (dive, "dives")
+            if abs(np.rad2deg(g)) > steepest:
+                problems.append(f"leg {i} ({i}->{i + 1}) {verb} at {abs(np.rad2deg(g)):.1f} deg, steeper "
+                                f"than the {plant_name} plant's steady {verb[:-1]} of {steepest:.1f} "
+                                "deg at full stern plane")
     if turning_radius_m:
         length = np.linalg.norm(np.diff(wp[:, :2], axis=0), axis=1)
         for i in range(1, len(wp) - 1):

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from auvid.config import ConfigError
+from auvid.vehicle.plant import PlantDiverged
 
 PLANTS = ("learned", "physics")
 GUIDANCE = {"los": False, "ilos": True}  # name -> integral LOS on
@@ -146,6 +147,7 @@ def run(cfg, *subcommands: str) -> None:
         Autopilot,
         current_vector,
         follow_route,
+        measure_glide_angles,
         measure_turning_radius,
         probe_rudder_signs,
         route_feasibility,
@@ -196,15 +198,15 @@ def run(cfg, *subcommands: str) -> None:
             tracking_time_s=None if ap_cfg.tracking_time_s is None else float(ap_cfg.tracking_time_s))
         turning_radius = (float(f.turning_radius_m) if f.turning_radius_m is not None else
                           measure_turning_radius(physics, state0, signs[0] * max_fin, seconds=30.0))
-        problems = route_feasibility(waypoints, turning_radius, depth_limits, max_pitch)
+        base_problems = route_feasibility(waypoints, turning_radius, depth_limits, max_pitch)
         print(f"[follow] route: {len(waypoints)} waypoints, "
               f"{np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum():.0f} m; fin signs "
               f"(heading, pitch) = {signs}; turning radius {turning_radius:.1f} m")
-        for p in problems:
+        for p in base_problems:
             print(f"[follow] route problem: {p}")
-        refuse_if(problems)
+        refuse_if(base_problems)
         mlflow.log_params({"signs": str(signs), "turning_radius_m": round(turning_radius, 3),
-                           "route_problems": len(problems)})
+                           "route_problems": len(base_problems)})
 
         length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
         time_limit = (float(f.time_limit_s) if f.time_limit_s is not None else
@@ -225,6 +227,26 @@ def run(cfg, *subcommands: str) -> None:
 
         if not plants:
             raise FileNotFoundError(f"follow.plants = {list(f.plants)}: none of them is available")
+        # per plant: can it dive and climb as steeply as the route's legs? (a learned model may not)
+        problems = {}
+        for pname, plant in plants.items():
+            problems[pname] = base_problems
+            if f.glide_hold_s is None:
+                continue
+            try:
+                glide = measure_glide_angles(plant, state0, max_fin, signs[1], float(f.glide_hold_s))
+            except PlantDiverged as exc:
+                print(f"[follow] {pname} plant: steepest dive/climb not measured ({exc})")
+                continue
+            print(f"[follow] {pname} plant: steepest steady dive {glide[0]:.1f} deg, climb "
+                  f"{glide[1]:.1f} deg at full stern plane")
+            mlflow.log_params({f"{pname}.glide_dive_deg": round(glide[0], 2),
+                               f"{pname}.glide_climb_deg": round(glide[1], 2)})
+            problems[pname] = route_feasibility(waypoints, turning_radius, depth_limits, max_pitch,
+                                                glide, pname)
+            for p in problems[pname][len(base_problems):]:
+                print(f"[follow] route problem ({pname} plant): {p}")
+            refuse_if(problems[pname])
         results = {}  # (plant, guidance) -> list of runs, one per current
         walls = {}
         for pname, plant in plants.items():
@@ -246,7 +268,9 @@ def run(cfg, *subcommands: str) -> None:
                              "current_from_deg": float(f.currents.direction_deg)
                              if f.currents.convention == "from" else
                              (float(f.currents.direction_deg) + 180.0) % 360.0,
-                             "route_problems": len(problems), "sim_wall_s": walls[(pname, gname)]}
+                             "route_problems": len(problems[pname]),
+                             "route_notes": "; ".join(problems[pname]),
+                             "sim_wall_s": walls[(pname, gname)]}
                             | r.summary())
         errors = pd.DataFrame(rows)
         gap = model_gap(results, speeds)
