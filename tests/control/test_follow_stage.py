@@ -87,7 +87,7 @@ def test_infeasible_route_is_refused_or_flagged(study_dir):
     write_route(study_dir, "index,x,y,z\n0,0,0,10\n1,40,0,10\n2,80,0,30\n")
     steep = ["study=smoke", "follow.plants=[physics]", "follow.autopilot.max_deg=2",
              "follow.autopilot.signs=[-1,-1]", "follow.time_limit_s=5"]
-    with pytest.raises(follow.RouteInfeasible, match=r"leg 1 \(1->2\) dives at 26.6 deg.*physics plant"):
+    with pytest.raises(follow.RouteInfeasible, match=r"leg 1 \(1->2\) dives at 26.6 deg.*steepest steady dive"):
         follow.run(compose(steep + ["follow.feasibility=error"]))
 
 

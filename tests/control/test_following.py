@@ -165,9 +165,8 @@ def test_route_feasibility_flags_legs_steeper_than_the_plants_glide():
     route = np.array([[0.0, 0, 10], [100.0, 0, 10], [200.0, 0, 10 + 100 * np.tan(np.deg2rad(10.0))],
                       [300.0, 0, 10]])
     assert route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(12.0, 12.0)) == []
-    problems = route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(8.0, 12.0),
-                                 plant_name="learned")
+    problems = route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(8.0, 12.0))
     assert len(problems) == 1
-    assert "leg 1 (1->2) dives at 10.0 deg" in problems[0] and "learned plant" in problems[0]
+    assert "leg 1 (1->2) dives at 10.0 deg" in problems[0] and "dive of 8.0 deg" in problems[0]
     problems = route_feasibility(route, None, (1.0, 100.0), 30, glide_deg=(12.0, 9.0))
     assert len(problems) == 1 and "leg 2 (2->3) climbs at 10.0 deg" in problems[0]

@@ -314,7 +314,7 @@ def _hold(plant, state0, rudders: np.ndarray, seconds: float) -> np.ndarray:
 
 def route_feasibility(waypoints, turning_radius_m: float | None, depth_limits_m: tuple[float, float],
                       max_pitch_deg: float, glide_deg: tuple[float, float] | None = None,
-                      plant_name: str = "vehicle") -> list[str]:
+                      ) -> list[str]:
     """Problems that make a route unfollowable for this vehicle (empty list: none found).
 
     * a turn tighter than the turning circle: at an interior waypoint with turn angle chi the
@@ -322,8 +322,8 @@ def route_feasibility(waypoints, turning_radius_m: float | None, depth_limits_m:
       below the vehicle's turning radius the vehicle cannot make the corner;
     * a waypoint shallower or deeper than the vehicle's depth limits;
     * a leg steeper than the largest commanded pitch;
-    * with ``glide_deg`` = (steepest dive, steepest climb) of a plant (``measure_glide_angles``): a
-      leg that descends or climbs more steeply than that plant can at full stern plane.
+    * with ``glide_deg`` = (steepest dive, steepest climb) (``measure_glide_angles``): a leg that
+      descends or climbs more steeply than the vehicle can at full stern plane.
     """
     wp = check_route(waypoints)
     problems = []
@@ -342,7 +342,7 @@ def route_feasibility(waypoints, turning_radius_m: float | None, depth_limits_m:
             steepest, verb = (climb, "climbs") if g > 0 else (dive, "dives")
             if abs(np.rad2deg(g)) > steepest:
                 problems.append(f"leg {i} ({i}->{i + 1}) {verb} at {abs(np.rad2deg(g)):.1f} deg, steeper "
-                                f"than the {plant_name} plant's steady {verb[:-1]} of {steepest:.1f} "
+                                f"than the vehicle's steepest steady {verb[:-1]} of {steepest:.1f} "
                                 "deg at full stern plane")
     if turning_radius_m:
         length = np.linalg.norm(np.diff(wp[:, :2], axis=0), axis=1)

@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 from auvid.config import ConfigError
-from auvid.vehicle.plant import PlantDiverged
 
 PLANTS = ("learned", "physics")
 GUIDANCE = {"los": False, "ilos": True}  # name -> integral LOS on
@@ -198,15 +197,22 @@ def run(cfg, *subcommands: str) -> None:
             tracking_time_s=None if ap_cfg.tracking_time_s is None else float(ap_cfg.tracking_time_s))
         turning_radius = (float(f.turning_radius_m) if f.turning_radius_m is not None else
                           measure_turning_radius(physics, state0, signs[0] * max_fin, seconds=30.0))
-        base_problems = route_feasibility(waypoints, turning_radius, depth_limits, max_pitch)
+        # the vehicle's steepest steady dive/climb, measured like the turning radius (physics plant)
+        glide = (None if f.glide_hold_s is None else
+                 measure_glide_angles(physics, state0, max_fin, signs[1], float(f.glide_hold_s)))
+        problems = route_feasibility(waypoints, turning_radius, depth_limits, max_pitch, glide)
         print(f"[follow] route: {len(waypoints)} waypoints, "
               f"{np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum():.0f} m; fin signs "
-              f"(heading, pitch) = {signs}; turning radius {turning_radius:.1f} m")
-        for p in base_problems:
+              f"(heading, pitch) = {signs}; turning radius {turning_radius:.1f} m"
+              + ("" if glide is None else f"; steepest steady dive {glide[0]:.1f} deg, climb "
+                 f"{glide[1]:.1f} deg"))
+        for p in problems:
             print(f"[follow] route problem: {p}")
-        refuse_if(base_problems)
+        refuse_if(problems)
         mlflow.log_params({"signs": str(signs), "turning_radius_m": round(turning_radius, 3),
-                           "route_problems": len(base_problems)})
+                           "route_problems": len(problems)}
+                          | ({} if glide is None else {"glide_dive_deg": round(glide[0], 2),
+                                                       "glide_climb_deg": round(glide[1], 2)}))
 
         length = float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())
         time_limit = (float(f.time_limit_s) if f.time_limit_s is not None else
@@ -227,26 +233,6 @@ def run(cfg, *subcommands: str) -> None:
 
         if not plants:
             raise FileNotFoundError(f"follow.plants = {list(f.plants)}: none of them is available")
-        # per plant: can it dive and climb as steeply as the route's legs? (a learned model may not)
-        problems = {}
-        for pname, plant in plants.items():
-            problems[pname] = base_problems
-            if f.glide_hold_s is None:
-                continue
-            try:
-                glide = measure_glide_angles(plant, state0, max_fin, signs[1], float(f.glide_hold_s))
-            except PlantDiverged as exc:
-                print(f"[follow] {pname} plant: steepest dive/climb not measured ({exc})")
-                continue
-            print(f"[follow] {pname} plant: steepest steady dive {glide[0]:.1f} deg, climb "
-                  f"{glide[1]:.1f} deg at full stern plane")
-            mlflow.log_params({f"{pname}.glide_dive_deg": round(glide[0], 2),
-                               f"{pname}.glide_climb_deg": round(glide[1], 2)})
-            problems[pname] = route_feasibility(waypoints, turning_radius, depth_limits, max_pitch,
-                                                glide, pname)
-            for p in problems[pname][len(base_problems):]:
-                print(f"[follow] route problem ({pname} plant): {p}")
-            refuse_if(problems[pname])
         results = {}  # (plant, guidance) -> list of runs, one per current
         walls = {}
         for pname, plant in plants.items():
@@ -268,8 +254,8 @@ def run(cfg, *subcommands: str) -> None:
                              "current_from_deg": float(f.currents.direction_deg)
                              if f.currents.convention == "from" else
                              (float(f.currents.direction_deg) + 180.0) % 360.0,
-                             "route_problems": len(problems[pname]),
-                             "route_notes": "; ".join(problems[pname]),
+                             "route_problems": len(problems),
+                             "route_notes": "; ".join(problems),
                              "sim_wall_s": walls[(pname, gname)]}
                             | r.summary())
         errors = pd.DataFrame(rows)
