@@ -551,6 +551,8 @@ follow:
   - physics
   require_learned: false
   learned_method: dbo-dtcn
+  compare_methods:
+  - dtcn
   guidance:
     learned:
     - los
@@ -558,6 +560,8 @@ follow:
     physics:
     - los
     - ilos
+    compare:
+    - los
   currents:
     speeds_kn:
     - 0.0

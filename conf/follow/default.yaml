@@ -2,12 +2,16 @@
 # currents (Mei et al. 2024, Sec. 6.2; see src/auvid/stages/follow.py and src/auvid/control/).
 plants: [learned, physics]   # learned = identified ensemble from paths.models (skipped when absent)
 require_learned: false       # true: a missing ensemble is an error instead of a skip
-learned_method: dbo-dtcn     # dbo-dtcn | dtcn
+learned_method: dbo-dtcn     # dbo-dtcn | dtcn: the ensemble sailed as plant "learned"
+# more ensembles from paths.models under the same controller, each sailed as plant
+# "learned-<method>" with guidance.compare (the untuned DTCN: does tuning help closed-loop use?)
+compare_methods: [dtcn]
 # guidance variants per plant: los = pure LOS (the paper), ilos = integral LOS (Borhaug et al. 2008).
 # The learned plant costs ~10x the physics plant per step (~1 min per six-current sweep on 2 cores).
 guidance:
   learned: [los, ilos]
   physics: [los, ilos]
+  compare: [los]             # the compare_methods plants
 currents:
   speeds_kn: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]   # paper Sec. 6.2.4
   direction_deg: 135.0       # paper Sec. 6.2.4

@@ -102,3 +102,19 @@ def test_model_gap_compares_trajectories(toy_plant):
     assert gap.loc[0, "max_position_diff_m"] == pytest.approx(0.0, abs=1e-9)
     gap = follow.model_gap({("learned", "los"): other, ("physics", "los"): same}, [0.0])
     assert gap.loc[0, "max_position_diff_m"] > 0.5
+    # every learned plant (compare_methods) is compared with the physics plant of its guidance
+    gap = follow.model_gap({("learned", "los"): same, ("learned-dtcn", "los"): other,
+                            ("learned", "ilos"): same, ("physics", "los"): same}, [0.0])
+    assert list(gap.plant) == ["learned", "learned-dtcn"]  # no physics run with ilos: no row
+    assert gap.set_index("plant").loc["learned-dtcn", "max_position_diff_m"] > 0.5
+
+
+def test_compare_methods_config_is_checked(study_dir):
+    from auvid.config import ConfigError
+
+    write_route(study_dir)
+    with pytest.raises(ConfigError, match=r"compare_methods \['dbo-dtcn'\] repeats"):
+        follow.run(compose(["study=smoke", "follow.compare_methods=[dbo-dtcn]"]))
+    with pytest.raises(ConfigError, match=r"follow.guidance.compare must be"):
+        follow.run(compose(["study=smoke", "follow.guidance.compare=[pursuit]"]))
+    assert follow.guidance_of(compose(["study=smoke"]).follow, "learned-dtcn") == ["los"]

@@ -3,7 +3,9 @@
 Reads the route (``cfg.paths.route/waypoints.csv``), builds the physics plant (always: it measures
 the fin signs and the turning radius, and is the comparison plant) and the identified ensemble from
 ``cfg.paths.models`` (skipped with a note when no models exist, unless ``follow.require_learned``),
-runs every (plant, guidance variant of ``follow.guidance.<plant>``) over the current speeds as one batch, and writes:
+and every ensemble of ``follow.compare_methods`` as plant ``learned-<method>`` (guidance
+``follow.guidance.compare``), runs every (plant, guidance variant of ``follow.guidance.<plant>``)
+over the current speeds as one batch, and writes:
 
 * ``follow.output_dir/<plant>_<guidance>_<speed>kn.parquet`` - time series (states, rudders, e_y, e_z);
 * ``paths.tables/following_errors.csv`` - RMS/max e_y, e_z, time to goal, reached, status per run;
@@ -74,8 +76,9 @@ def _physics_plant(cfg, n_rps):
     return plant
 
 
-def _learned_plant(cfg):
-    """The identified ensemble, or None (with the reason) when no models are there."""
+def _learned_plant(cfg, method: str | None = None):
+    """The identified ensemble of ``method`` (default ``follow.learned_method``), or None (with
+    the reason) when no models are there."""
     try:
         from auvid.models.ensemble import load_ensemble
     except ModuleNotFoundError as exc:
@@ -83,7 +86,8 @@ def _learned_plant(cfg):
             return None, f"auvid.models.ensemble is not available ({exc})"
         raise
     try:
-        plant = load_ensemble(Path(cfg.paths.models), method=str(cfg.follow.learned_method))
+        plant = load_ensemble(Path(cfg.paths.models),
+                              method=str(method or cfg.follow.learned_method))
     except FileNotFoundError as exc:
         return None, str(exc)
     import torch
@@ -116,16 +120,28 @@ def initial_state(cfg, waypoints: np.ndarray, physics) -> np.ndarray:
     return state
 
 
+def guidance_of(f, plant: str) -> list[str]:
+    """Guidance variants a plant sails: ``follow.guidance.<plant>``; ``learned-<method>`` plants
+    (``follow.compare_methods``) sail ``follow.guidance.compare``."""
+    key = "compare" if plant.startswith("learned-") else plant
+    return list(f.guidance.get(key) or [])
+
+
 def _check_cfg(f) -> None:
     bad = [p for p in f.plants if p not in PLANTS]
     if bad or not len(f.plants):
         raise ConfigError(f"follow.plants must be a non-empty subset of {list(PLANTS)}, got {list(f.plants)}")
-    for plant in f.plants:
-        variants = list(f.guidance.get(plant) or [])
+    compare = list(f.get("compare_methods") or [])
+    for plant in list(f.plants) + (["learned-compare"] if compare and "learned" in f.plants else []):
+        variants = guidance_of(f, plant)
+        key = "compare" if plant.startswith("learned-") else plant
         bad = [g for g in variants if g not in GUIDANCE]
         if bad or not variants:
-            raise ConfigError(f"follow.guidance.{plant} must be a non-empty subset of "
+            raise ConfigError(f"follow.guidance.{key} must be a non-empty subset of "
                               f"{list(GUIDANCE)}, got {variants}")
+    if str(f.learned_method) in compare:
+        raise ConfigError(f"follow.compare_methods {compare} repeats follow.learned_method "
+                          f"{f.learned_method!r}")
     speeds = list(f.currents.speeds_kn)
     if not speeds or any(not np.isfinite(s) or s < 0 for s in speeds):
         raise ConfigError(f"follow.currents.speeds_kn must be non-negative knots, got {speeds}")
@@ -230,13 +246,20 @@ def run(cfg, *subcommands: str) -> None:
                 print(f"[follow] learned plant skipped: {why}")
                 continue
             plants[name] = learned
+            # more identified ensembles under the same controller, e.g. the untuned DTCN
+            for method in f.get("compare_methods") or []:
+                other, why = _learned_plant(cfg, str(method))
+                if other is None:
+                    print(f"[follow] learned-{method} plant skipped: {why}")
+                    continue
+                plants[f"learned-{method}"] = other
 
         if not plants:
             raise FileNotFoundError(f"follow.plants = {list(f.plants)}: none of them is available")
         results = {}  # (plant, guidance) -> list of runs, one per current
         walls = {}
         for pname, plant in plants.items():
-            for gname in f.guidance[pname]:
+            for gname in guidance_of(f, pname):
                 los = LOSParams(**(los_kw | {"integral": GUIDANCE[gname]}))
                 start = time.perf_counter()
                 runs = follow_route(plant, waypoints, state0, currents, los, autopilot, time_limit)
@@ -311,24 +334,24 @@ def run(cfg, *subcommands: str) -> None:
 
 
 def model_gap(results: dict, speeds: list[float]):
-    """Learned vs physics trajectories under the same controller: position difference per current.
+    """Each learned plant vs the physics plant under the same controller (guidance variant):
+    position difference per current.
 
     The learned run is interpolated onto the physics run's time grid over their common span.
     """
     import pandas as pd
 
     rows = []
-    guidance = sorted({g for _, g in results})
-    for gname in guidance:
-        learned, physics = results.get(("learned", gname)), results.get(("physics", gname))
-        if learned is None or physics is None:
+    for pname, gname in results:
+        learned, physics = results[(pname, gname)], results.get(("physics", gname))
+        if not pname.startswith("learned") or physics is None:
             continue
         for speed, a, b in zip(speeds, learned, physics, strict=True):
             t_common = b.t[b.t <= a.t_end]
             pos_a = np.stack([np.interp(t_common, a.t, a.states[:, 6 + j]) for j in range(3)], axis=1)
             diff = np.linalg.norm(pos_a - b.states[: len(t_common), 6:9], axis=1)
             rows.append({
-                "guidance": gname, "current_kn": speed, "compared_s": float(t_common[-1]) if len(t_common) else 0.0,
+                "plant": pname, "guidance": gname, "current_kn": speed, "compared_s": float(t_common[-1]) if len(t_common) else 0.0,
                 "rms_position_diff_m": float(np.sqrt(np.mean(diff**2))) if len(diff) else float("nan"),
                 "max_position_diff_m": float(diff.max()) if len(diff) else float("nan"),
                 "learned_status": a.status, "physics_status": b.status,
@@ -336,7 +359,7 @@ def model_gap(results: dict, speeds: list[float]):
                 "rms_e_y_diff_m": a.summary()["rms_e_y_m"] - b.summary()["rms_e_y_m"],
                 "rms_e_z_diff_m": a.summary()["rms_e_z_m"] - b.summary()["rms_e_z_m"],
             })
-    columns = ["guidance", "current_kn", "compared_s", "rms_position_diff_m", "max_position_diff_m",
+    columns = ["plant", "guidance", "current_kn", "compared_s", "rms_position_diff_m", "max_position_diff_m",
                "learned_status", "physics_status", "time_to_goal_diff_s", "rms_e_y_diff_m",
                "rms_e_z_diff_m"]
     return pd.DataFrame(rows, columns=columns)
