@@ -266,7 +266,7 @@ def run(cfg, *subcommands: str) -> None:
                 walls[(pname, gname)] = time.perf_counter() - start
                 results[(pname, gname)] = runs
                 for speed, r in zip(speeds, runs, strict=True):
-                    print(f"[follow] {pname:8s} {gname:4s} {speed:.1f} kn: {r.status:10s} "
+                    print(f"[follow] {pname:12s} {gname:4s} {speed:.1f} kn: {r.status:10s} "
                           f"rms e_y {r.summary()['rms_e_y_m']:.2f} m, rms e_z "
                           f"{r.summary()['rms_e_z_m']:.2f} m ({r.message})")
 
