@@ -123,8 +123,7 @@ def initial_state(cfg, waypoints: np.ndarray, physics) -> np.ndarray:
 def guidance_of(f, plant: str) -> list[str]:
     """Guidance variants a plant sails: ``follow.guidance.<plant>``; ``learned-<method>`` plants
     (``follow.compare_methods``) sail ``follow.guidance.compare``."""
-    key = "compare" if plant.startswith("learned-") else plant
-    return list(f.guidance.get(key) or [])
+    return list(f.guidance.get("compare" if plant.startswith("learned-") else plant) or [])
 
 
 def _check_cfg(f) -> None:
@@ -132,9 +131,8 @@ def _check_cfg(f) -> None:
     if bad or not len(f.plants):
         raise ConfigError(f"follow.plants must be a non-empty subset of {list(PLANTS)}, got {list(f.plants)}")
     compare = list(f.get("compare_methods") or [])
-    for plant in list(f.plants) + (["learned-compare"] if compare and "learned" in f.plants else []):
-        variants = guidance_of(f, plant)
-        key = "compare" if plant.startswith("learned-") else plant
+    for key in list(f.plants) + (["compare"] if compare and "learned" in f.plants else []):
+        variants = list(f.guidance.get(key) or [])
         bad = [g for g in variants if g not in GUIDANCE]
         if bad or not variants:
             raise ConfigError(f"follow.guidance.{key} must be a non-empty subset of "
