@@ -18,22 +18,9 @@ import argparse
 import numpy as np
 
 
-def hold(plant, state0: np.ndarray, rudders: np.ndarray, times: list[float]) -> list[np.ndarray]:
-    """States at ``times`` (s) with ``rudders`` held from ``state0`` (no current)."""
-    batched = bool(getattr(plant, "batched", False))
-    plant.current_ned = np.zeros((1, 3)) if batched else np.zeros(3)
-    plant.reset(state0[None].copy() if batched else state0.copy(), None)
-    out, state, k = [], state0, 0
-    for t in sorted(times):
-        while k * plant.dt < t - 1e-9:
-            state = np.asarray(plant.step(rudders[None] if batched else rudders), float).reshape(12)
-            k += 1
-        out.append(state.copy())
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     from auvid.config import load_params
+    from auvid.control.following import hold_states
     from auvid.stages.follow import _learned_plant, _physics_plant
     from auvid.vehicle.plant import PlantDiverged
 
@@ -56,13 +43,16 @@ def main(argv: list[str] | None = None) -> int:
         rudders = np.zeros(2)
         rudders[fin] = np.deg2rad(deg)
         for name, plant in (("physics", physics), (args.method, learned)):
+            times = sorted(args.seconds)
             try:
-                states = hold(plant, state0, rudders, args.seconds)
+                track = hold_states(plant, state0, rudders, times[-1])
             except PlantDiverged as exc:
                 print(f"  {deg:+6.1f} deg {name:9s} left its envelope: {exc}")
                 continue
             cells = []
-            for t, s in zip(sorted(args.seconds), states, strict=True):
+            # the state at t is the one after round(t / dt) steps
+            states = [track[max(int(round(t / plant.dt)) - 1, 0)] for t in times]
+            for t, s in zip(times, states, strict=True):
                 if fin == 1:
                     cells.append(f"t={t:4.0f} s theta {np.rad2deg(s[10]):+6.1f} deg w {s[2]:+.3f} "
                                  f"q {s[4]:+.3f} z {s[8]:6.2f}")

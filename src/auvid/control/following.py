@@ -243,7 +243,7 @@ def probe_rudder_signs(plant, state0, deflection_rad: float = np.deg2rad(10.0),
     for fin, angle in ((0, 11), (1, 10)):
         rudders = np.zeros(2)
         rudders[fin] = deflection_rad
-        final = _hold(plant, state0, rudders, seconds)
+        final = hold_states(plant, state0, rudders, seconds)[-1]
         change = float(final[..., angle].ravel()[0] - np.asarray(state0)[angle])
         if not abs(change) > 1e-4:
             raise RuntimeError(f"fin delta{fin + 1} changed {'psi' if fin == 0 else 'theta'} by "
@@ -254,20 +254,12 @@ def probe_rudder_signs(plant, state0, deflection_rad: float = np.deg2rad(10.0),
 
 def measure_turning_radius(plant, state0, rudder_rad: float, seconds: float = 60.0) -> float:
     """Steady turning radius U / |r| at a constant vertical-rudder deflection (no current)."""
-    dt = float(plant.dt)
-    n = int(np.ceil(seconds / dt))
-    state = _prepare(plant, state0)
-    rudders = np.array([rudder_rad, 0.0])
-    speeds, rates = [], []
-    for k in range(n):
-        state = np.asarray(plant.step(_shape(plant, rudders)), dtype=float).reshape(-1)
-        if k >= 2 * n // 3:
-            speeds.append(np.hypot(state[0], state[1]))
-            rates.append(state[5])
-    r = abs(float(np.mean(rates)))
+    states = hold_states(plant, state0, np.array([rudder_rad, 0.0]), seconds)
+    steady = states[2 * len(states) // 3:]
+    r = abs(float(np.mean(steady[:, 5])))
     if not r > 1e-6:
         raise RuntimeError(f"no steady turn at rudder {np.rad2deg(rudder_rad):.1f} deg: yaw rate {r:.2e}")
-    return float(np.mean(speeds)) / r
+    return float(np.mean(np.hypot(steady[:, 0], steady[:, 1]))) / r
 
 
 def measure_glide_angles(plant, state0, stern_plane_rad: float, pitch_sign: float,
@@ -282,34 +274,23 @@ def measure_glide_angles(plant, state0, stern_plane_rad: float, pitch_sign: floa
     angles = []
     for direction in (-1.0, 1.0):  # -1: nose down (dive), +1: nose up (climb)
         rudders = np.array([0.0, direction * pitch_sign * stern_plane_rad])
-        state = _prepare(plant, state0)
-        n = int(np.ceil(seconds / float(plant.dt)))
-        track = []
-        for k in range(n):
-            state = np.asarray(plant.step(_shape(plant, rudders)), dtype=float).reshape(-1)
-            if k >= 2 * n // 3:
-                track.append(state[6:9].copy())
-        d = track[-1] - track[0]
+        track = hold_states(plant, state0, rudders, seconds)[:, 6:9]
+        d = track[-1] - track[2 * len(track) // 3]
         angles.append(float(np.rad2deg(np.arctan2(-direction * d[2], np.hypot(d[0], d[1])))))
     return angles[0], angles[1]
 
 
+def hold_states(plant, state0, rudders: np.ndarray, seconds: float) -> np.ndarray:
+    """(n, 12) states after each of the n = ceil(seconds / dt) steps with ``rudders`` (2,) held
+    from ``state0`` (12,), no current: the open-loop response the measurements above read."""
+    plant.current_ned = _shape(plant, np.zeros(3))
+    plant.reset(_shape(plant, np.asarray(state0, dtype=float).reshape(12).copy()), None)
+    return np.stack([np.asarray(plant.step(_shape(plant, rudders)), dtype=float).reshape(-1)
+                     for _ in range(int(np.ceil(seconds / float(plant.dt))))])
+
+
 def _shape(plant, x: np.ndarray) -> np.ndarray:
     return x[None] if is_batched(plant) else x
-
-
-def _prepare(plant, state0) -> np.ndarray:
-    plant.current_ned = _shape(plant, np.zeros(3))
-    state = np.asarray(state0, dtype=float).reshape(12)
-    plant.reset(_shape(plant, state.copy()), None)
-    return state
-
-
-def _hold(plant, state0, rudders: np.ndarray, seconds: float) -> np.ndarray:
-    state = _prepare(plant, state0)
-    for _ in range(int(np.ceil(seconds / float(plant.dt)))):
-        state = np.asarray(plant.step(_shape(plant, rudders)), dtype=float).reshape(-1)
-    return state
 
 
 def route_feasibility(waypoints, turning_radius_m: float | None, depth_limits_m: tuple[float, float],
