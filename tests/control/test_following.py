@@ -91,6 +91,19 @@ def test_divergence_is_flagged_only_for_the_diverging_run(toy_plant):
     # the undisturbed runs are the same as without the diverging member
     alone = follow_route(toy_plant(), ROUTE, start_state(), currents[:2], los(), autopilot(), 600.0)
     np.testing.assert_allclose(runs[1].states, alone[1].states)
+    # the batch went on without the diverged row: nothing was sailed twice
+    longest = max(len(r.t) for r in runs) - 1
+    assert plant.calls == longest + 1  # the refused step is the one extra call
+    assert plant.state.shape[0] == 2
+
+
+def test_a_plant_that_cannot_drop_rows_stops_every_member_still_sailing(plain_toy_plant):
+    currents = np.stack([current_vector(v, 135.0) for v in (0.0, 0.5)])
+    plant = plain_toy_plant(diverge_above=0.2, diverge_after_s=20.0)
+    runs = follow_route(plant, ROUTE, start_state(), currents, los(), autopilot(), 600.0)
+    assert [r.status for r in runs] == ["diverged", "diverged"]
+    assert "another member of the batch diverged" in runs[0].message
+    assert "toy plant left its envelope" in runs[1].message
 
 
 def test_time_limit_and_missed_goal(toy_plant):

@@ -147,8 +147,10 @@ def follow_route(plant, waypoints, state0, currents_ned, los: LOSParams, autopil
                  time_limit_s: float) -> list[FollowRun]:
     """Follow ``waypoints`` from ``state0`` ((12,) or (B, 12)) once per current ((B, 3) m/s NED).
 
-    Batched plants run all currents at once; a batch in which the plant diverges is split in halves
-    and rerun, down to single members, so that one diverging current does not cut the others short.
+    Batched plants run all currents at once. A member whose state the plant refuses (the rows it
+    names in ``diverged_rows``) or that turns non-finite or near the Euler singularity stops there
+    as "diverged"; the plant drops its row (``keep``) and the others go on in the same batch. A
+    plant without ``keep`` stops every member still sailing.
     """
     wp = check_route(waypoints)
     currents = np.atleast_2d(np.asarray(currents_ned, dtype=float))
@@ -160,12 +162,7 @@ def follow_route(plant, waypoints, state0, currents_ned, los: LOSParams, autopil
     def run_group(idx: np.ndarray) -> list[FollowRun]:
         if hasattr(plant, "select_rows"):  # a plant of several ensembles: which rows now
             plant.select_rows(idx)
-        runs = _simulate(plant, wp, states0[idx], currents[idx], los, autopilot, time_limit_s)
-        if len(idx) > 1 and any(r.status == "diverged" for r in runs):
-            # the plant stops the whole batch: bisect until the diverging members are alone
-            half = len(idx) // 2
-            return run_group(idx[:half]) + run_group(idx[half:])
-        return runs
+        return _simulate(plant, wp, states0[idx], currents[idx], los, autopilot, time_limit_s)
 
     if is_batched(plant):
         return run_group(np.arange(len(currents)))
@@ -195,6 +192,29 @@ def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s) -> lis
     status = np.array(["time-limit"] * batch, dtype=object)
     message = [""] * batch
     active = np.ones(batch, dtype=bool)
+    alive = np.arange(batch)  # row i of the plant's batch is member alive[i]
+
+    def drop(rows, k: int, why: str) -> bool:
+        """Members of plant ``rows`` stop as diverged (those still sailing); the plant goes on
+        with the other rows. False when no member is left to step."""
+        nonlocal alive
+        rows = sorted(set(int(r) for r in rows))
+        for i in alive[rows]:
+            if active[i]:
+                active[i], end[i], status[i] = False, k, "diverged"
+                message[i] = f"plant diverged after {k * dt:.1f} s: {why}"
+        rest = np.setdiff1d(np.arange(len(alive)), rows)
+        if not active[alive[rest]].any():
+            return False
+        if not callable(getattr(plant, "keep", None)):
+            for i in np.flatnonzero(active):
+                active[i], end[i], status[i] = False, k, "diverged"
+                message[i] = (f"plant diverged after {k * dt:.1f} s: another member of the batch "
+                              f"diverged ({why})")
+            return False
+        plant.keep(rest)
+        alive = alive[rest]
+        return True
 
     for k in range(n_max + 1):
         out = guidance.update(state[:, 6:9], dt)
@@ -212,21 +232,25 @@ def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s) -> lis
                           f"(acceptance radius {los.acceptance_radius_m} m) at t = {k * dt:.1f} s")
         if not active.any() or k == n_max:
             break
-        rudders = rec_rud[k]
-        try:
-            new = plant.step(rudders if batched else rudders[0])
-            new = np.asarray(new, dtype=float).reshape(batch, 12)
+        go_on = True
+        while go_on:
+            rudders = rec_rud[k][alive]
+            try:
+                new = plant.step(rudders if batched else rudders[0])
+            except PlantDiverged as exc:  # the plant refused these rows before stepping
+                rows = getattr(plant, "diverged_rows", None) or range(len(alive))
+                go_on = drop(rows, k, str(exc))
+                continue
+            new = np.asarray(new, dtype=float).reshape(len(alive), 12)
             bad = ~np.isfinite(new).all(axis=1) | (np.abs(new[:, 9:11]) > MAX_ATTITUDE_RAD).any(axis=1)
-            if (bad & active).any():
-                i = int(np.flatnonzero(bad & active)[0])
-                raise PlantDiverged(f"state left the plant's valid range at t = {(k + 1) * dt:.2f} s: "
-                                    f"{np.round(new[i], 3).tolist()}")
-        except PlantDiverged as exc:
-            for i in np.flatnonzero(active):
-                active[i], end[i], status[i] = False, k, "diverged"
-                message[i] = f"plant diverged after {k * dt:.1f} s: {exc}"
+            state[alive[~bad]] = new[~bad]
+            if bad.any():  # the step is done for the others: drop these rows and go on
+                i = int(np.flatnonzero(bad)[0])
+                go_on = drop(np.flatnonzero(bad), k, "state left the plant's valid range at t = "
+                             f"{(k + 1) * dt:.2f} s: {np.round(new[i], 3).tolist()}")
             break
-        state = new
+        if not go_on:
+            break
     for i in np.flatnonzero(active):
         message[i] = f"time limit {time_limit_s:.0f} s reached, {out.distance_to_goal[i]:.1f} m from the goal"
     t = np.arange(n_max + 1) * dt

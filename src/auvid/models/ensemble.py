@@ -252,11 +252,11 @@ class EnsemblePlant:
         e1 = eta_dot(eta + self.dt * e0, nu_next, self.current_ned)
         eta_next = np.where(self._eta_mask, eta + 0.5 * self.dt * (e0 + e1), eta)
         new = np.concatenate([nu_next, eta_next], axis=1)
+        if not np.all(np.isfinite(new)):
+            self._check(new, rud)  # raises before the step is committed: callers may retry
         self._past = x[:, 1:]
         self._state = new
         self.steps += 1
-        if not np.all(np.isfinite(new)):
-            self._check(new, rud)
         return new[0].copy() if self._single else new.copy()
 
     def keep(self, rows) -> None:
@@ -264,6 +264,8 @@ class EnsemblePlant:
         rows = list(rows)
         self._state, self._past = self._state[rows], self._past[rows]
         self.rudder_excess = self.rudder_excess[rows]
+        if np.ndim(self.current_ned) == 2:  # one current per row
+            self.current_ned = self.current_ned[rows]
         if hasattr(self.predictor, "keep_rows"):
             self.predictor.keep_rows(rows)
 

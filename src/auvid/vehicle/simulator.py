@@ -127,6 +127,7 @@ class PhysicsPlant:
         self._x: np.ndarray | None = None
         self._fins: np.ndarray | None = None
         self._single = True
+        self.diverged_rows: list[int] = []  # batch rows that went NaN/inf (last raise)
 
     @classmethod
     def from_settings(cls, params: VehicleParams, campaign: CampaignSettings,
@@ -179,7 +180,15 @@ class PhysicsPlant:
         for _ in range(self.n_sub):
             fins = servo(fins, cmd, self.rate, self.limit, self.h)
             x = self.model.rk4_step(x, fins, self.h)
-        if not np.all(np.isfinite(x)):
-            raise PlantDiverged("PhysicsPlant: state became NaN/inf")
+        if not np.all(np.isfinite(x)):  # raised before the step is committed
+            self.diverged_rows = [int(i) for i in np.flatnonzero(~np.isfinite(x).all(axis=1))]
+            raise PlantDiverged(f"PhysicsPlant: state became NaN/inf (batch {self.diverged_rows[0]})")
         self._x, self._fins = x, fins
         return x[0].copy() if self._single else x.copy()
+
+    def keep(self, rows) -> None:
+        """Go on with only these batch rows (e.g. after some of them diverged)."""
+        rows = list(rows)
+        self._x, self._fins = self._x[rows], self._fins[rows]
+        if np.ndim(self.current_ned) == 2:  # one current per row
+            self.current_ned = self.current_ned[rows]
