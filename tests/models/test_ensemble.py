@@ -209,3 +209,38 @@ def test_the_plant_loads_and_steps_with_mlflow_unavailable(tiny_study, tmp_path)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "(12,)"
+
+
+def test_grouped_plant_drops_rows_and_the_rest_step_as_before(tiny_study, tmp_path):
+    """Rows of two ensembles with one current each: after ``keep`` the remaining rows step as the
+    same rows of the full batch do (their ensemble and their current follow them)."""
+    from synthetic import tiny_settings
+
+    from auvid.models.ensemble import load_ensembles
+    from auvid.models.training import prepare
+
+    model, train = tiny_settings()
+    data = prepare(tiny_study / "data/denoised", model, train)
+    root = tmp_path / "models"
+    _models_dir(root, data)
+
+    def plant_of():
+        plant = load_ensembles(root, [("dtcn", 3), ("dtcn", 7)])
+        plant.predictor.set_groups([0, 0, 1, 1])
+        plant.current_ned = np.array([[0.0, 0, 0], [0.2, 0, 0], [0.0, 0.3, 0], [0.1, 0.1, 0]])
+        state = np.zeros((4, 12))
+        state[:, 0] = 1.5
+        plant.reset(state)
+        return plant
+
+    full, part = plant_of(), plant_of()
+    rud = np.full((4, 2), 0.05)
+    for _ in range(3):
+        full.step(rud)
+        part.step(rud)
+    part.keep([1, 2])
+    for _ in range(3):
+        a = full.step(rud)
+        b = part.step(rud[[1, 2]])
+    np.testing.assert_allclose(b, a[[1, 2]], rtol=1e-6, atol=1e-9)
+    assert not np.allclose(a[1], a[2])  # the two rows differ: ensemble and current followed them
