@@ -39,7 +39,8 @@ def compare(a: Path, b: Path, rtol: float, atol: float) -> list[str]:
             xv, yv = x.to_numpy(float), y.to_numpy(float)
             same = np.isclose(xv, yv, rtol=rtol, atol=atol, equal_nan=True) | (xv == yv)
         else:
-            same = (x.astype(str) == y.astype(str)).to_numpy()
+            # missing on both sides is equal (pandas' string dtype keeps NaN through astype)
+            same = ((x.isna() & y.isna()) | (x.astype(str) == y.astype(str)).fillna(False)).to_numpy()
         for i in np.flatnonzero(~same)[:5]:
             out.append(f"row {i} {col}: {x.iloc[i]!r} vs {y.iloc[i]!r}")
         if (~same).sum() > 5:
