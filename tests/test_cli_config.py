@@ -136,3 +136,31 @@ def test_study_profiles_select_exactly_the_profile_files_that_exist(repo_root):
             body = {k: v for k, v in (yaml.safe_load(path.read_text()) or {}).items()
                     if k != "defaults"}
             assert body, f"{path} only repeats its default: remove it"
+
+
+def _manifest(folder, vehicle):
+    import json
+
+    folder.mkdir(parents=True)
+    (folder / "manifest.json").write_text(json.dumps({"vehicle": vehicle, "tests": []}))
+
+
+def test_compose_refuses_logs_of_a_described_vehicle_composed_with_another(study_dir, capsys):
+    _manifest(study_dir / "data/imported", "kvlcc2")
+    assert main(["compose", "paths.raw=data/imported"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err == ("auvid compose: error: data/imported/manifest.json records vehicle 'kvlcc2' but "
+                   "the composed vehicle is 'remus100': add vehicle=kvlcc2 "
+                   "(conf/vehicle/kvlcc2.yaml)")
+    assert not (study_dir / "params.yaml").exists()  # nothing written
+    assert main(["compose", "paths.raw=data/imported", "vehicle=kvlcc2"]) == 0
+    assert yaml.safe_load((study_dir / "params.yaml").read_text())["vehicle"]["name"] == "kvlcc2"
+
+
+def test_compose_notes_logs_of_a_vehicle_conf_does_not_describe(study_dir, capsys):
+    _manifest(study_dir / "data/imported", "imported")
+    assert main(["compose", "paths.raw=data/imported"]) == 0
+    out = capsys.readouterr().out
+    assert ("[compose] note: data/imported/manifest.json records vehicle 'imported', which "
+            "conf/vehicle/ does not describe") in out
+    assert "the physics-based pieces use vehicle 'remus100'" in out

@@ -1,11 +1,44 @@
-"""``auvid compose [overrides] [+output=path]``: write the composed config that ``dvc repro`` reads."""
+"""``auvid compose [overrides] [+output=path]``: write the composed config that ``dvc repro`` reads.
+
+Before writing, the dataset the study will read (``paths.raw``) is checked against the composed
+vehicle: logs imported for a vehicle that ``conf/vehicle/`` describes, composed with another one,
+are refused (the physics-based pieces, e.g. the mechanistic baseline, would silently use the wrong
+vessel); logs recorded for a vehicle it does not describe get a note saying which one is used.
+"""
 
 from __future__ import annotations
 
-from auvid.config import write_params
+import json
+from pathlib import Path
+
+from auvid.config import ConfigError, conf_dir, write_params
+
+
+def vehicle_check(cfg) -> str | None:
+    """A note when ``paths.raw`` names a vehicle ``conf/vehicle/`` does not describe; raises
+    ``ConfigError`` when it names a described vehicle other than the composed one; None when they
+    agree or there is no dataset yet."""
+    manifest = Path(str(cfg.paths.raw)) / "manifest.json"
+    try:
+        recorded = json.loads(manifest.read_text()).get("vehicle")
+    except (OSError, ValueError, AttributeError):
+        return None
+    chosen = str(cfg.vehicle.name)
+    if not recorded or recorded == chosen:
+        return None
+    described = sorted(p.stem for p in (conf_dir() / "vehicle").glob("*.yaml"))
+    if recorded in described:
+        raise ConfigError(f"{manifest} records vehicle {recorded!r} but the composed vehicle is "
+                          f"{chosen!r}: add vehicle={recorded} (conf/vehicle/{recorded}.yaml)")
+    return (f"{manifest} records vehicle {recorded!r}, which conf/vehicle/ does not describe "
+            f"({', '.join(described)}); the physics-based pieces use vehicle {chosen!r} "
+            f"(describe yours in conf/vehicle/ and select it with vehicle=<name>)")
 
 
 def run(cfg, *subcommands: str) -> None:
     out = subcommands[0] if subcommands else "params.yaml"
+    note = vehicle_check(cfg)
     path = write_params(cfg, out)
     print(f"[compose] wrote {path} (profile {cfg.study.profile})")
+    if note:
+        print(f"[compose] note: {note}")

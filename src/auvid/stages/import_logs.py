@@ -27,6 +27,9 @@ def run(cfg, *subcommands: str) -> None:
               f"(DOFs {manifest.dofs})")
         for note in notes:
             print(f"[import] {note}")
+        if settings.vehicle != str(cfg.vehicle.name):
+            print(f"[import] recorded for vehicle {settings.vehicle!r}: compose the study with "
+                  f"vehicle={settings.vehicle} (conf/vehicle/) and paths.raw={out}")
         figures = []
         if settings.figures:
             from auvid.data.figures import plot_test
