@@ -152,3 +152,19 @@ def test_tables_with_seeds_show_the_median_over_seeds(tmp_path):
     assert "Median over 3 seeds." in md
     assert "| dbo-dtcn | **0.7** |" in md  # the median of 0.5, 0.7, 0.9, best of the DOF
     assert "seeds in the tables | 0, 1, 2" in md
+
+
+def test_overshoot_table_of_one_zigzag_with_every_overshoot_reached(tmp_path):
+    """All cells text (no dash of a missing overshoot): the closest model is still made bold."""
+    osa = pd.DataFrame([
+        {"method": "data (denoised)", "seed": None, "test": "zz", "first_osa_deg": 12.6,
+         "first_osa_error_pct": 0.0, "second_osa_deg": 16.0, "second_osa_error_pct": 0.0},
+        {"method": "dtcn", "seed": 0, "test": "zz", "first_osa_deg": 4.0,
+         "first_osa_error_pct": -68.0, "second_osa_deg": 38.3, "second_osa_error_pct": 139.0},
+        {"method": "mechanistic", "seed": None, "test": "zz", "first_osa_deg": 9.8,
+         "first_osa_error_pct": -21.9, "second_osa_deg": 18.4, "second_osa_error_pct": 15.2}])
+    doc = Document("T")
+    study._overshoots(doc, osa)
+    md = doc.to_markdown(tmp_path)
+    assert "| mechanistic | **9.80 deg (-22 %)** | **18.40 deg (+15 %)** |" in md
+    assert "| dtcn | 4.00 deg (-68 %) | 38.30 deg (+139 %) |" in md

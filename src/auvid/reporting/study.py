@@ -456,7 +456,7 @@ def _overshoots(doc: Document, osa: pd.DataFrame) -> None:
                     row[f"{test} {k}"] = (f"{deg:.2f} deg" if str(m).startswith(cl.NOT_MODELS)
                                           else f"{deg:.2f} deg ({err:+.0f} %)")
         rows.append(row)
-    view = pd.DataFrame(rows)
+    view = pd.DataFrame(rows, dtype=object)  # cells become bold Cells below, whatever they hold
     for col in view.columns[1:]:
         errs = osa.set_index(["method", "test"])
         test, k = col.rsplit(" ", 1)
