@@ -194,23 +194,23 @@ def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s) -> lis
     active = np.ones(batch, dtype=bool)
     alive = np.arange(batch)  # row i of the plant's batch is member alive[i]
 
+    def stop(members, k: int, why: str) -> None:
+        for i in members:
+            if active[i]:
+                active[i], end[i], status[i] = False, k, "diverged"
+                message[i] = f"plant diverged after {k * dt:.1f} s: {why}"
+
     def drop(rows, k: int, why: str) -> bool:
         """Members of plant ``rows`` stop as diverged (those still sailing); the plant goes on
         with the other rows. False when no member is left to step."""
         nonlocal alive
         rows = sorted(set(int(r) for r in rows))
-        for i in alive[rows]:
-            if active[i]:
-                active[i], end[i], status[i] = False, k, "diverged"
-                message[i] = f"plant diverged after {k * dt:.1f} s: {why}"
+        stop(alive[rows], k, why)
         rest = np.setdiff1d(np.arange(len(alive)), rows)
         if not active[alive[rest]].any():
             return False
         if not callable(getattr(plant, "keep", None)):
-            for i in np.flatnonzero(active):
-                active[i], end[i], status[i] = False, k, "diverged"
-                message[i] = (f"plant diverged after {k * dt:.1f} s: another member of the batch "
-                              f"diverged ({why})")
+            stop(alive[rest], k, f"another member of the batch diverged ({why})")
             return False
         plant.keep(rest)
         alive = alive[rest]
