@@ -7,9 +7,9 @@ measured record (``raw``) and the denoised one against the clean simulated truth
 with the numbers Table 6 uses against the truth: R2, the mean offset (record minus truth) and the
 truth's standard deviation. An offset in the record (the simulated sensor's drifting bias, which
 wavelet thresholding does not remove) is an error a model identified from it learns too; a model
-can still beat its record's R2 where the offsets of the training tests differ. Channels that hardly move in a test (the
-truth's standard deviation a small fraction of its largest over the tests) are left out, as Table 6
-leaves them out (``auvid.evaluation.accuracy.moving_dofs``).
+can still beat its record's R2 where the offsets of the training tests differ. Channels that
+hardly move in a test (the truth's standard deviation a small fraction of its largest over the
+tests) are left out, as Table 6 leaves them out (``auvid.evaluation.accuracy.moving_dofs``).
 """
 
 from __future__ import annotations
@@ -18,11 +18,6 @@ import argparse
 import os
 
 import numpy as np
-
-
-def r2(x: np.ndarray, y: np.ndarray) -> float:
-    """Coefficient of determination of ``x`` against the reference ``y``."""
-    return float(1.0 - np.sum((x - y) ** 2) / np.sum((y - y.mean()) ** 2))
 
 
 def main() -> None:
@@ -34,10 +29,11 @@ def main() -> None:
     from auvid.config import compose
     from auvid.data.schema import read_dataset
     from auvid.evaluation.accuracy import moving_dofs
+    from auvid.evaluation.metrics import r2
 
     os.chdir(args.study)
     cfg = compose(args.overrides)
-    meta, truth = read_dataset(cfg.paths.truth, split=args.split)
+    _, truth = read_dataset(cfg.paths.truth, split=args.split)
     records = {"raw": read_dataset(cfg.paths.raw, split=args.split)[1],
                "denoised": read_dataset(cfg.paths.denoised, split=args.split)[1]}
     dofs = [d for d in ("u", "v", "w", "p", "q", "r") if all(d in t for t in truth.values())]
@@ -50,7 +46,7 @@ def main() -> None:
                 continue
             y = ref[d].to_numpy(float)
             raw, den = (records[k][test][d].to_numpy(float) for k in ("raw", "denoised"))
-            print(f"{test:14s} {d:4s} {r2(raw, y):8.3f} {r2(den, y):12.3f} "
+            print(f"{test:14s} {d:4s} {r2(y, raw):8.3f} {r2(y, den):12.3f} "
                   f"{np.mean(den - y):+10.4f} {y.std():10.4f}")
 
 

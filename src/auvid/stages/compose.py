@@ -8,7 +8,6 @@ vessel); logs recorded for a vehicle it does not describe get a note saying whic
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from auvid.config import ConfigError, conf_dir, write_params
@@ -18,10 +17,12 @@ def vehicle_check(cfg) -> str | None:
     """A note when ``paths.raw`` names a vehicle ``conf/vehicle/`` does not describe; raises
     ``ConfigError`` when it names a described vehicle other than the composed one; None when they
     agree or there is no dataset yet."""
-    manifest = Path(str(cfg.paths.raw)) / "manifest.json"
+    from auvid.data.schema import MANIFEST, DatasetError, read_manifest
+
+    manifest = Path(str(cfg.paths.raw)) / MANIFEST
     try:
-        recorded = json.loads(manifest.read_text()).get("vehicle")
-    except (OSError, ValueError, AttributeError):
+        recorded = read_manifest(manifest.parent).vehicle
+    except DatasetError:  # no dataset there yet (or a placeholder): nothing to check
         return None
     chosen = str(cfg.vehicle.name)
     if not recorded or recorded == chosen:

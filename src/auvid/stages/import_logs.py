@@ -28,8 +28,9 @@ def run(cfg, *subcommands: str) -> None:
         for note in notes:
             print(f"[import] {note}")
         if settings.vehicle != str(cfg.vehicle.name):
-            print(f"[import] recorded for vehicle {settings.vehicle!r}: compose the study with "
-                  f"vehicle={settings.vehicle} (conf/vehicle/) and paths.raw={out}")
+            print(f"[import] recorded for vehicle {settings.vehicle!r}, the composed one is "
+                  f"{cfg.vehicle.name!r}: compose the study with paths.raw={out} and vehicle=<the "
+                  f"vessel's description in conf/vehicle/> (`auvid compose` checks the two)")
         figures = []
         if settings.figures:
             from auvid.data.figures import plot_test
