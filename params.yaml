@@ -684,7 +684,7 @@ follow:
   initial:
     velocity_ratio: null
     heading_deg: null
-  num_threads: 1
+  num_threads: 2
   max_step_s: 0.04
   propeller_rps: null
   time_limit_s: null

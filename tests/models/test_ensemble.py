@@ -244,3 +244,50 @@ def test_grouped_plant_drops_rows_and_the_rest_step_as_before(tiny_study, tmp_pa
         b = part.step(rud[[1, 2]])
     np.testing.assert_allclose(b, a[[1, 2]], rtol=1e-6, atol=1e-9)
     assert not np.allclose(a[1], a[2])  # the two rows differ: ensemble and current followed them
+
+
+def test_grouped_plant_of_two_methods_steps_each_ensemble_as_alone(tiny_study, tmp_path):
+    """Ensembles of two methods with different GRU sizes stack per method; every row steps as its
+    own ensemble stepped alone (same rows, same currents)."""
+    from synthetic import tiny_settings
+
+    from auvid.models import store
+    from auvid.models.ensemble import load_ensemble, load_ensembles
+    from auvid.models.training import FitResult, ModelSpec, prepare
+
+    model, train = tiny_settings()
+    data = prepare(tiny_study / "data/denoised", model, train)
+    root = tmp_path / "models"
+    seeds = _models_dir(root, data)
+    torch.manual_seed(11)
+    for d in data.dofs:  # a second method with larger GRUs (a stack pads to its largest)
+        net = DTCN(DTCNConfig(len(data.inputs), data.window, filters=8, neurons=7, keys=3)).eval()
+        hp = {"lr": 1e-3, "weight_decay": 0.0, "neurons": 7, "keys": 3}
+        store.save_dtcn(root / "dbo-dtcn" / "s3" / d,
+                        FitResult(spec=ModelSpec(d, hp, 3), model=net, val_rmse=0.1, epochs=1,
+                                  best_epoch=0, history=[0.1], wall_s=0.0, windows_per_s=1.0),
+                        data, "dbo-dtcn", "hash")
+    store.write_manifest(root, data, {"dtcn": {"kind": "dtcn", "seeds": seeds, "data": "plain"},
+                                      "dbo-dtcn": {"kind": "dtcn", "seeds": [3], "data": "plain"}},
+                         "hash", seeds=seeds, datasets={
+                             "plain": {"scaler": data.scaler.to_dict(),
+                                       "envelope": data.envelope.to_dict()}})
+    members = [("dtcn", 3), ("dbo-dtcn", 3), ("dtcn", 7)]
+    groups = np.array([0, 1, 2, 1, 0])
+    currents = np.array([[0.0, 0, 0], [0.2, 0, 0], [0.0, 0.3, 0], [0.1, 0.1, 0], [0.0, -0.1, 0]])
+    grouped = load_ensembles(root, members)
+    assert [m for m, _ in grouped.predictor.stacks] == [[0, 2], [1]]
+    grouped.predictor.set_groups(groups)
+    grouped.current_ned = currents
+    state = np.zeros((5, 12))
+    state[:, 0] = 1.5
+    grouped.reset(state)
+    rud = np.linspace(-0.1, 0.1, 10).reshape(5, 2)
+    steps = [grouped.step(rud) for _ in range(6)]
+    for k, (method, seed) in enumerate(members):
+        rows = np.flatnonzero(groups == k)
+        alone = load_ensemble(root, method, seed=seed)
+        alone.current_ned = currents[rows]
+        alone.reset(state[rows])
+        for full in steps:
+            np.testing.assert_allclose(alone.step(rud[rows]), full[rows], rtol=1e-5, atol=1e-7)

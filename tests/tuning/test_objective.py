@@ -101,9 +101,10 @@ def test_objective_trains_each_seeds_trials_together_and_scores_them(study_dir, 
              ("r", 1, HP)]
     tasks = tasks_for(study_dir, specs)
     values = DTCNObjective(data, model, fs, one_step, stack=24)(tasks)
-    # the trials of one replicate seed are one stack, trained with that seed
+    # the trials of one replicate seed are one stack, trained with that seed in order of GRU size
     for seed in (0, 1):
-        idx = [i for i, (_, s, _) in enumerate(specs) if s == seed]
+        idx = sorted((i for i, (_, s, _) in enumerate(specs) if s == seed),
+                     key=lambda i: (specs[i][2]["neurons"], i))
         ref = fit([ModelSpec(specs[i][0], specs[i][2], seed) for i in idx], data, model,
                   replace(fs, seed=seed))
         for i, r in zip(idx, ref, strict=True):
@@ -112,9 +113,9 @@ def test_objective_trains_each_seeds_trials_together_and_scores_them(study_dir, 
             assert tasks[i].trial.user_attrs["epochs"] == 1
     multi = DTCNObjective(data, model, fs, _objective_settings(), stack=24)(
         tasks_for(study_dir / "m", specs))
-    ref = fit([ModelSpec("u", HP, 0), ModelSpec("r", HP | {"neurons": 4}, 0)], data, model, fs)
-    expected = multi_step_scores([r.model for r in ref], ["u", "r"], data, 10, 10)
-    np.testing.assert_allclose(multi[:2], expected, rtol=1e-6)
+    ref = fit([ModelSpec("r", HP | {"neurons": 4}, 0), ModelSpec("u", HP, 0)], data, model, fs)
+    expected = multi_step_scores([r.model for r in ref], ["r", "u"], data, 10, 10)
+    np.testing.assert_allclose(multi[1::-1], expected, rtol=1e-6)
     assert all(0.0 < v < 10.0 for v in multi)
 
 

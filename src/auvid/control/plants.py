@@ -100,7 +100,6 @@ def learned_plant(models: str | Path, members: list[tuple], num_threads: int):
 
     from auvid.models.ensemble import load_ensembles
 
-    # small batched steps: a second thread on the two shared cores made a step ~20x slower
     torch.set_num_threads(int(num_threads))
     plant = load_ensembles(Path(models), [(m, s) for _, m, s in members])
     plant.batched = True

@@ -281,11 +281,13 @@ class EnsemblePlant:
 
 
 class GroupedDTCNPredictor:
-    """Several trained DTCN ensembles (same inputs, window, DOFs and scaling) as one stacked
-    network: row b of a batch is simulated by ensemble ``groups[b]``. Each model reads only its
-    ensemble's rows (per-model inputs), so K ensembles of B rows cost about one ensemble of K*B
-    rows in operator calls. ``set_groups`` gives the full batch's groups, ``select_rows`` /
-    ``keep_rows`` follow a plant that steps a subset of them."""
+    """Several trained DTCN ensembles (same inputs, window, DOFs and scaling) as stacked
+    networks: row b of a batch is simulated by ensemble ``groups[b]``. The ensembles of one method
+    share a ``StackedDTCN`` (one per method: a stack pads every GRU to its largest hidden size, and
+    a tuned method's sizes differ from the untuned one's); each model reads only its ensemble's
+    rows (per-model inputs), so K ensembles of B rows cost about one ensemble of K*B rows in
+    operator calls. ``set_groups`` gives the full batch's groups, ``select_rows`` / ``keep_rows``
+    follow a plant that steps a subset of them."""
 
     def __init__(self, predictors: list):
         from auvid.models.dtcn import StackedDTCN
@@ -300,7 +302,12 @@ class GroupedDTCNPredictor:
         self.names = [p.name for p in predictors]
         self.name, self.dofs, self.scaler, self.target = "grouped", first.dofs, first.scaler, first.target
         self.K, self.D = len(predictors), len(first.dofs)
-        self.stacked = StackedDTCN([m for p in predictors for m in p.models]).eval()
+        # (ensemble indices, their stacked network) per method, in order of first appearance
+        self.stacks = []
+        for name in dict.fromkeys(self.names):
+            members = [k for k, n in enumerate(self.names) if n == name]
+            net = StackedDTCN([m for k in members for m in predictors[k].models]).eval()
+            self.stacks.append((members, net))
         self._y_std, self._y_mean = first._y_std, first._y_mean
         self._all = np.zeros(0, int)
         self.groups = np.zeros(0, int)
@@ -318,26 +325,26 @@ class GroupedDTCNPredictor:
     def predict(self, x, state, rudders) -> np.ndarray:
         import torch
 
+        from auvid.models.baselines import to_next
+
         B, g = len(x), self.groups
         if len(g) != B:
             raise ValueError(f"grouped predictor: {B} rows but {len(g)} row groups")
         xs = self.scaler.x(x)
-        # rows of each ensemble, padded to the largest count with that ensemble's first row
-        slot = np.zeros(B, int)
-        counts = np.bincount(g, minlength=self.K)
-        for k in range(self.K):
-            slot[g == k] = np.arange(counts[k])
-        P = int(counts.max())
-        table = np.zeros((self.K, P), int)
-        for k in range(self.K):
-            rows = np.flatnonzero(g == k)
-            table[k] = np.r_[rows, np.full(P - len(rows), rows[0] if len(rows) else 0)]
-        xp = np.repeat(xs[table].transpose(1, 0, 2, 3), self.D, axis=1)  # (P, K*D, W, F)
-        with torch.no_grad():
-            out = self.stacked(torch.from_numpy(np.ascontiguousarray(xp))).numpy()
-        out = out.reshape(P, self.K, self.D).astype(np.float64)[slot, g]  # (B, D)
-        from auvid.models.baselines import to_next
-
+        out = np.empty((B, self.D))
+        for members, net in self.stacks:
+            rows = [np.flatnonzero(g == k) for k in members]
+            P = max(len(r) for r in rows)
+            if P == 0:  # no row of these ensembles is sailing
+                continue
+            # each ensemble's rows, padded to the largest count with its first row
+            table = np.stack([np.r_[r, np.full(P - len(r), r[0] if len(r) else 0)] for r in rows])
+            xp = np.repeat(xs[table].transpose(1, 0, 2, 3), self.D, axis=1)  # (P, K*D, W, F)
+            with torch.no_grad():
+                y = net(torch.from_numpy(np.ascontiguousarray(xp))).numpy()
+            y = y.reshape(P, len(members), self.D)
+            for j, r in enumerate(rows):
+                out[r] = y[:len(r), j]
         return to_next(out * self._y_std + self._y_mean, state, self.dofs, self.target)
 
 

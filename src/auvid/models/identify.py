@@ -2,7 +2,9 @@
 
 ``identify(folder, model, train, tuned, staging)`` trains, per seed of ``train.seeds``, the
 untuned DTCN (``dtcn``, conf/model's hyperparameters) and, when tuned values exist, the DBO-DTCN
-(``dbo-dtcn``, the tuning of that seed) as one stacked network of 12 DTCNs; the methods of
+(``dbo-dtcn``, the tuning of that seed), each ensemble as one stacked network of its DOFs' DTCNs
+(a stack pads every GRU to its largest hidden size, and its dropout masks are drawn for the whole
+stack: an ensemble's training does not depend on what else is trained); the methods of
 ``train.mirror`` again on the training tests plus their port/starboard mirror images
 (``dtcn+mirror``, ``dbo-dtcn+mirror``); then the baselines of ``train.baselines``. It returns the
 summary rows (one per method, seed and DOF) and the fitted results; the stage logs them.
@@ -90,25 +92,20 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
         data = prepare(folder, model, train, mirror=mirror)
         out.data[suffix or "plain"] = data
         for seed in train.seeds:
-            specs, names = [], []
-            for method in group:
-                for d in data.dofs:
-                    hp = model.default_hparams() if method == "dtcn" else \
-                        tuned.get(int(seed), {}).get(d, model.default_hparams())
-                    specs.append(ModelSpec(d, hp, int(seed)))
-                    names.append(method + suffix)
-            results = fit(specs, data, model, FitSettings.from_train(train, int(seed)))
-            bad = [f"{n}/{r.dof}" for n, r in zip(names, results, strict=True) if r.diverged]
-            if bad:
-                from auvid.models.lightning import TrainingDiverged
+            for method in group:  # one stack per ensemble (see the module docstring)
+                specs = [ModelSpec(d, model.default_hparams() if method == "dtcn" else
+                                   tuned.get(int(seed), {}).get(d, model.default_hparams()),
+                                   int(seed)) for d in data.dofs]
+                results = fit(specs, data, model, FitSettings.from_train(train, int(seed)))
+                bad = [f"{method + suffix}/{r.dof}" for r in results if r.diverged]
+                if bad:
+                    from auvid.models.lightning import TrainingDiverged
 
-                raise TrainingDiverged(f"seed {seed}: training diverged (NaN/inf loss) for {bad}")
-            for method in dict.fromkeys(names):
-                mres = [r for n, r in zip(names, results, strict=True) if n == method]
-                out.results[(method, int(seed))] = mres
-                for r in mres:
-                    store.save_dtcn(staging / method / f"s{seed}" / r.dof, r, data, method,
-                                    data_hash)
+                    raise TrainingDiverged(f"seed {seed}: training diverged (NaN/inf loss) for {bad}")
+                out.results[(method + suffix, int(seed))] = results
+                for r in results:
+                    store.save_dtcn(staging / (method + suffix) / f"s{seed}" / r.dof, r, data,
+                                    method + suffix, data_hash)
         for base in group:
             out.methods[base + suffix] = {
                 "kind": "dtcn", "seeds": [int(s) for s in train.seeds], "data": suffix or "plain",

@@ -2,7 +2,8 @@
 
 Trials of the same replicate seed share the data order and the initial-weights seed (common
 random numbers: two trials differ by their hyperparameters only) and are trained ``stack`` at a
-time as one network (``auvid.models.training.fit``). Scores are computed on the early-stopping
+time as one network (``auvid.models.training.fit``), in order of GRU size (``neurons``, then
+trial order), so that each stack pads its GRUs to a similar largest size. Scores are computed on the early-stopping
 tails of the training tests, never on the validation manoeuvres (``ObjectiveSettings``).
 """
 
@@ -82,6 +83,8 @@ class DTCNObjective:
         for i, (_, seed, _) in enumerate(items):
             by_seed[seed].append(i)
         for seed, idx in sorted(by_seed.items()):
+            # stacked in order of GRU size: a stack pads every GRU to its largest hidden size
+            idx = sorted(idx, key=lambda i: (int(items[i][2].get("neurons", 0)), i))
             for c in range(0, len(idx), self.stack):
                 chunk = idx[c:c + self.stack]
                 specs = [ModelSpec(items[i][0], items[i][2], seed) for i in chunk]
