@@ -7,7 +7,12 @@ simulated seconds on the paper's Table 9 route (or ``--route folder`` with waypo
 same plant is stepped bare (no guidance or control) for the same number of steps: the reference.
 Printed: wall seconds per simulated second, the ratio closed loop / bare plant (the controller's
 overhead), and the projected wall time of the whole sweep along the route (target < 60 s on 2 cores).
-``--full`` runs the whole sweep instead of projecting it. Timings on a shared machine are noisy.
+``--full`` runs the whole sweep instead of projecting it. ``--stage`` also times the follow
+stage's own learned batch (every ensemble it sails, ``follow.learned_method`` and
+``follow.compare_methods`` on every seed, x the six currents, one grouped plant) on 1 and 2 torch
+threads, against the layout before each method got its own stack (all ensembles in one
+``StackedDTCN``, GRUs padded to the largest hidden size of any), in the same run, and checks that
+both layouts step the same states. Timings on a shared machine are noisy.
 """
 
 from __future__ import annotations
@@ -30,7 +35,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--models", default=str(REPO / "models"), help="trained models folder")
     ap.add_argument("--route", default=None, help="folder with waypoints.csv (default: Table 9)")
     ap.add_argument("--full", action="store_true", help="run the whole sweep along the route")
-    ap.add_argument("--threads", type=int, default=1, help="torch threads (the follow stage: 1)")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads of the plant sweep")
+    ap.add_argument("--stage", action="store_true",
+                    help="also time the follow stage's grouped learned batch (see above)")
     args = ap.parse_args(argv)
 
     import torch
@@ -89,7 +96,56 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:8s} {plant.dt:6.3f} {per_s:13.4f} {bare / max(simulated, 1e-9):13.4f} "
               f"{loop / max(bare, 1e-9):6.2f} {per_s * route_s:16.1f}"
               + ("" if not args.full else f"   statuses {[r.status for r in runs]}"))
+    if args.stage:
+        stage_batch(args.models, follow, currents, state0, sim_s, route_s)
     return 0
+
+
+def stage_batch(models, follow, currents, state0, sim_s: float, route_s: float) -> None:
+    """The follow stage's grouped learned plant stepped bare for ``sim_s`` simulated seconds:
+    per-method stacks (now) and one stack of every ensemble (before), 1 and 2 threads."""
+    import torch
+
+    from auvid.control.plants import learned_members, learned_plant
+    from auvid.models.dtcn import StackedDTCN
+    from auvid.models.ensemble import load_predictor
+
+    members = learned_members(follow, models, log=lambda *a: None)
+    if not members:
+        print("stage batch: no learned ensembles")
+        return
+    C = len(currents)
+    rows = np.tile(currents, (len(members), 1))
+    print(f"\nthe follow stage's learned batch: {len(members)} ensembles x {C} currents = "
+          f"{len(rows)} rows, {sim_s:.0f} simulated s, bare steps")
+    print(f"{'layout':34s} {'threads':>7s} {'ms/step':>8s} {'s/sim-s':>8s} {'route (proj.) s':>16s}")
+    finals = {}
+    for layout in ("one stack per method (now)", "one stack of all (before)"):
+        for threads in (1, 2):
+            plant = learned_plant(models, members, threads)
+            pred = plant.predictor
+            if layout.endswith("(before)"):
+                every = [m for _, method, seed in members
+                         for m in load_predictor(models, method, seed)[0].models]
+                pred.stacks = [(list(range(len(members))), StackedDTCN(every).eval())]
+            pred.set_groups(np.repeat(np.arange(len(members)), C))
+            plant.current_ned = rows.copy()
+            plant.reset(np.tile(state0, (len(rows), 1)), None)
+            n = int(round(sim_s / plant.dt))
+            rud = np.zeros((len(rows), 2))
+            plant.step(rud)  # warm-up
+            start = time.perf_counter()
+            for _ in range(n):
+                out = plant.step(rud)
+            wall = time.perf_counter() - start
+            finals[(layout, threads)] = out
+            per_s = wall / (n * plant.dt)
+            print(f"{layout:34s} {threads:7d} {wall / n * 1e3:8.2f} {per_s:8.3f} "
+                  f"{per_s * route_s:16.1f}")
+    torch.set_num_threads(1)
+    ref = finals[("one stack per method (now)", 1)]
+    worst = max(float(np.max(np.abs(v - ref))) for v in finals.values())
+    print(f"largest state difference between the four after {n + 1} steps: {worst:.2e}")
 
 
 if __name__ == "__main__":

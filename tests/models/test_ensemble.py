@@ -291,3 +291,9 @@ def test_grouped_plant_of_two_methods_steps_each_ensemble_as_alone(tiny_study, t
         alone.reset(state[rows])
         for full in steps:
             np.testing.assert_allclose(alone.step(rud[rows]), full[rows], rtol=1e-5, atol=1e-7)
+    # a row that leaves the envelope is named by its member ensemble, not the whole group
+    far = state.copy()
+    far[3, 0] = 1e3
+    with pytest.raises(PlantDiverged, match=r"^dbo-dtcn/s3 ensemble left its training envelope .*"
+                                            r"\(batch 3\): u = 1000"):
+        grouped.reset(far)

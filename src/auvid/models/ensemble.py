@@ -204,7 +204,7 @@ class EnsemblePlant:
         if not np.isfinite(state).all():
             b = int(np.argwhere(~np.isfinite(state))[0, 0])
             self.diverged_rows = sorted({int(i) for i in np.argwhere(~np.isfinite(state))[:, 0]})
-            raise PlantDiverged(f"{self.method} ensemble: state is NaN/inf at step {self.steps} "
+            raise PlantDiverged(f"{self._name(b)} ensemble: state is NaN/inf at step {self.steps} "
                                 f"(batch {b}): {state[b]}")
         f = (self.features(state, self._clip(rudders)) if features is None
              else features)[:, self._check_cols]
@@ -215,9 +215,14 @@ class EnsemblePlant:
             b, c = (int(v) for v in np.argwhere(bad)[0])
             self.diverged_rows = sorted({int(i) for i in np.flatnonzero(bad.any(axis=1))})
             raise PlantDiverged(
-                f"{self.method} ensemble left its training envelope at step {self.steps} "
+                f"{self._name(b)} ensemble left its training envelope at step {self.steps} "
                 f"(batch {b}): {names[c]} = {f[b, c]:.4g} outside [{lo[c]:.4g}, {hi[c]:.4g}] "
                 f"(training range +- {self.envelope.margin:.0%} of the range)")
+
+    def _name(self, row: int) -> str:
+        """The model that simulates batch ``row`` (a grouped predictor's member ensemble)."""
+        member = getattr(self.predictor, "member_of", None)
+        return member(row) if callable(member) else self.method
 
     def _check_speed(self, state) -> None:
         """Raise ``PlantDiverged`` where a model defined in the prime system (a ship's manoeuvring
@@ -228,7 +233,7 @@ class EnsemblePlant:
         if slow.any():
             self.diverged_rows = [int(i) for i in np.flatnonzero(slow)]
             b = self.diverged_rows[0]
-            raise PlantDiverged(f"{self.method}: speed {np.hypot(*state[b, :2]):.3g} m/s at step "
+            raise PlantDiverged(f"{self._name(b)}: speed {np.hypot(*state[b, :2]):.3g} m/s at step "
                                 f"{self.steps} (batch {b}) is below the model's min_speed_mps "
                                 f"{self._min_speed:g}")
 
@@ -302,6 +307,7 @@ class GroupedDTCNPredictor:
         self.names = [p.name for p in predictors]
         self.name, self.dofs, self.scaler, self.target = "grouped", first.dofs, first.scaler, first.target
         self.K, self.D = len(predictors), len(first.dofs)
+        self.labels = list(self.names)  # load_ensembles: "<method>/s<seed>"
         # (ensemble indices, their stacked network) per method, in order of first appearance
         self.stacks = []
         for name in dict.fromkeys(self.names):
@@ -321,6 +327,10 @@ class GroupedDTCNPredictor:
 
     def keep_rows(self, rows) -> None:
         self.groups = self.groups[np.asarray(rows, int)]
+
+    def member_of(self, row: int) -> str:
+        """The ensemble (``labels``, e.g. ``dbo-dtcn/s2``) that simulates batch ``row``."""
+        return self.labels[int(self.groups[row])]
 
     def predict(self, x, state, rudders) -> np.ndarray:
         import torch
@@ -360,8 +370,10 @@ def load_ensembles(models_dir, members: list[tuple[str, int | None]]) -> Ensembl
             raise ValueError(f"load_ensembles: {method} is not a DTCN method")
         preds.append(pred)
     _, envelope = scaling_of(meta, members[0][0])
-    return EnsemblePlant(GroupedDTCNPredictor(preds), meta["inputs"], meta["window"], meta["dt"],
-                         envelope, meta["dofs"], "+".join(f"{m}/s{s}" for m, s in members))
+    grouped = GroupedDTCNPredictor(preds)
+    grouped.labels = [f"{m}/s{s}" for m, s in members]
+    return EnsemblePlant(grouped, meta["inputs"], meta["window"], meta["dt"], envelope,
+                         meta["dofs"], "+".join(grouped.labels))
 
 
 def load_ensemble(models_dir, method: str = "dbo-dtcn", dt: float | None = None,

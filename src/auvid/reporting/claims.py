@@ -296,7 +296,7 @@ def tuning_improves(tables):
                       f"median over DOFs and seeds; ")
     except NoData:
         pass
-    reason += f"validation free-running RMSE {red.median:.1%} lower in the median"
+    reason += f"validation free-running RMSE {_below(red.median, 'the untuned')} in the median"
     return ours, HOLDS if red.median >= MIN_EFFECT else FAILS, reason
 
 

@@ -310,8 +310,8 @@ def _benchmark(doc: Document, inputs: Inputs, max_figures: int) -> None:
             cols[f if label == "plain" else f"{f}s"] = wide[f]
         cols[f"mean rank ({label})"] = wide.mean(axis=1)
     view = pd.DataFrame(cols)
-    paper_rows = b[b["optimiser"].isin(cl.PAPER_OPTIMISERS) & b["function"].isin(cl.PAPER_FUNCTIONS)]
-    for label, rows in (("plain", paper_rows[~shifted]), ("shifted", paper_rows[shifted])):
+    paper = b["optimiser"].isin(cl.PAPER_OPTIMISERS) & b["function"].isin(cl.PAPER_FUNCTIONS)
+    for label, rows in (("plain", b[paper & ~shifted]), ("shifted", b[paper & shifted])):
         if not rows.empty:
             ranks = cl._mean_ranks(rows.rename(columns={"median_final": "value"}))
             view[f"paper's 8, F1-F6 ({label})"] = ranks
