@@ -6,6 +6,7 @@ step latency, and the input/window/target experiments of the DTCN samples.
     python benchmarks/train.py inputs  --study DIR [--dofs w q] [--epochs 6]
     python benchmarks/train.py window  --study DIR [--windows 5 10 20]
     python benchmarks/train.py target  --study DIR
+    python benchmarks/train.py stacks  --study DIR [--epochs 2] [--trials 48]
 
 ``speed`` (synthetic data, Table 2 size, window 10, the paper's Table 5 sizes for the six DOFs):
 model-windows per second of the six DTCNs trained as one stacked network through the Lightning
@@ -14,6 +15,13 @@ the FLOPs of one window (forward + backward, counted) against the machine's sgem
 the same run (the bound); one six-model ensemble step and a 200 s free run at 25 Hz. ``--before
 PATH`` also runs PATH's own ``benchmarks/train.py speed`` (a git worktree of an older commit, e.g.
 ``git worktree add ../auvid-before c62016a``) with the same arguments, so both appear in one run.
+
+``stacks`` (the study's training data, DIR as below): the wall time of training a seed's two
+ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of ``models/dbo-dtcn/s<seed>``) as one
+stack of 12 against one stack per ensemble, as the train stage does now (a stack pads every GRU to
+its largest hidden size); and of ``--trials`` tuning trials with hyperparameters drawn from
+``tune.space`` (seeded), stacked ``tune.stack`` at a time in draw order against in order of GRU
+size, as the tune stage does now. Same data and epochs in each pair.
 
 The experiments train the six DTCNs per variant on the study's training tests (DIR holds conf/
 and data/denoised) and print the early-stopping RMSE. Timings on a shared machine are noisy: the
@@ -209,10 +217,62 @@ def experiment(kind: str, study: str, dofs: list[str], epochs: int, windows: lis
               + f" ({time.perf_counter() - start:.0f} s)", flush=True)
 
 
+def stacks(study: str, epochs: int, trials: int, seed: int = 1) -> None:
+    import json
+    from pathlib import Path
+
+    import torch
+
+    from auvid.config import compose
+    from auvid.models.settings import ModelSettings, TrainSettings
+    from auvid.models.training import FitSettings, ModelSpec, fit, prepare
+    from auvid.settings import from_section
+
+    os.chdir(study)
+    cfg = compose([])
+    model = from_section(ModelSettings, cfg.model, "model")
+    train = from_section(TrainSettings, cfg.train, "train")
+    torch.set_num_threads(train.num_threads)
+    data = prepare(cfg.paths.denoised, model, train)
+    fs = FitSettings.from_train(train, seed, epochs=epochs)
+    tuned = {d: json.loads((Path(cfg.paths.models) / "dbo-dtcn" / f"s{seed}" / d /
+                            "model.json").read_text())["hparams"] for d in data.dofs}
+
+    def wall(groups) -> float:
+        start = time.perf_counter()
+        for specs in groups:
+            fit(specs, data, model, fs)
+        return time.perf_counter() - start
+
+    untuned = [ModelSpec(d, model.default_hparams(), seed) for d in data.dofs]
+    dbo = [ModelSpec(d, tuned[d], seed) for d in data.dofs]
+    one, per = wall([untuned + dbo]), wall([untuned, dbo])
+    sizes = sorted(int(tuned[d]["neurons"]) for d in data.dofs)
+    print(f"train, seed {seed}, {len(data.x_fit)} windows x {epochs} epochs (GRU sizes: untuned "
+          f"{model.default_hparams()['neurons']}, tuned {sizes}): one stack of 12 {one:.1f} s; "
+          f"one stack per ensemble {per:.1f} s (ratio {one / per:.2f})")
+    rng = np.random.default_rng(0)
+    space = cfg.tune.space
+    draws = []
+    for i in range(trials):
+        hp = {}
+        for name, b in space.items():
+            lo, hi = float(b.low), float(b.high)
+            x = np.exp(rng.uniform(np.log(lo), np.log(hi))) if b.log else rng.uniform(lo, hi)
+            hp[name] = int(round(x)) if b.get("int") else float(x)
+        draws.append(ModelSpec(data.dofs[i % len(data.dofs)], model.default_hparams() | hp, seed))
+    k = int(cfg.tune.stack)
+    chunks = lambda specs: [specs[c:c + k] for c in range(0, len(specs), k)]  # noqa: E731
+    drawn = wall(chunks(draws))
+    ordered = wall(chunks(sorted(draws, key=lambda s: s.hparams["neurons"])))
+    print(f"tune, {trials} trials drawn from tune.space, stacks of {k}, same data: in draw "
+          f"order {drawn:.1f} s; in order of GRU size {ordered:.1f} s (ratio {drawn / ordered:.2f})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("what", nargs="?", default="speed", choices=["speed", "inputs", "window",
-                                                                  "target"])
+                                                                  "target", "stacks"])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--windows-n", type=int, default=4096)
     ap.add_argument("--epochs", type=int, default=2)
@@ -223,7 +283,11 @@ def main() -> None:
     ap.add_argument("--study", default=".")
     ap.add_argument("--dofs", nargs="+", default=["w", "q"])
     ap.add_argument("--windows", nargs="+", type=int, default=[5, 10, 20])
+    ap.add_argument("--trials", type=int, default=48)
     args = ap.parse_args()
+    if args.what == "stacks":
+        stacks(args.study, args.epochs, args.trials)
+        return
     if args.what != "speed":
         experiment(args.what, args.study, args.dofs, args.epochs, args.windows)
         return
