@@ -39,8 +39,9 @@ autopilot:
 initial:
   velocity_ratio: null       # null: the trimmed straight run; or [u v w] / vehicle.cruise_speed_mps
   heading_deg: null          # null: along the first leg (the paper's 68.5 deg is its first leg)
-num_threads: 2               # torch threads of the learned plant (36 rows per step by default: 2 threads
-                             # ~1.7x faster on an idle 2-core machine; 1 where the cores are shared)
+num_threads: 2               # torch threads of the learned plant (36 rows per step by default; on an
+                             # idle 2-core machine 2 threads were 7-40 % faster: benchmarks/follow.py
+                             # --stage; where the cores are shared, 1)
 max_step_s: 0.04             # RK4 step of the physics plant (one per 25 Hz sample; simulate uses 0.02)
 propeller_rps: null          # null: trimmed to vehicle.cruise_speed_mps (paper: 3.86 rps, its vehicle)
 time_limit_s: null           # null: time_limit_factor * route length / cruise speed + 60 s
