@@ -79,3 +79,23 @@ def test_tuning_samplers_by_name_include_the_debiased_dbo():
     assert paper._n_gen == debiased._n_gen == 9  # 40 trials of 4 beetles: initial + 9 generations
     with pytest.raises(ValueError, match="unknown sampler 'dbo-x'"):
         make_sampler("dbo-x", 3, 40)
+
+
+def test_the_runner_asks_without_optunas_heartbeat_warning(tmp_path):
+    """The runner records heartbeats itself around a round, so Optuna's warning that heartbeats
+    belong to ``Study.optimize`` is not shown for its ``ask`` (it is for a bare ``ask``)."""
+    import warnings
+
+    from auvid.tuning.runner import StudyHandle, run_rounds
+
+    space = {"x": optuna.distributions.FloatDistribution(-1.0, 1.0)}
+    study = optuna.create_study(storage=open_storage(f"sqlite:///{tmp_path / 's.db'}",
+                                                     heartbeat_s=1))
+    handle = StudyHandle(study, "random", "u", 0, space,
+                         lambda seed: optuna.samplers.RandomSampler(seed=seed))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert run_rounds([handle], lambda tasks: [t.params["x"] ** 2 for t in tasks], 3, 2) == 3
+        assert not [w for w in caught if "Heartbeat" in str(w.message)]
+        study.ask()
+    assert [w for w in caught if "Heartbeat" in str(w.message)]

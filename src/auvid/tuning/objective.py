@@ -3,8 +3,10 @@
 Trials of the same replicate seed share the data order and the initial-weights seed (common
 random numbers: two trials differ by their hyperparameters only) and are trained ``stack`` at a
 time as one network (``auvid.models.training.fit``), in order of GRU size (``neurons``, then
-trial order), so that each stack pads its GRUs to a similar largest size. Scores are computed on the early-stopping
-tails of the training tests, never on the validation manoeuvres (``ObjectiveSettings``).
+trial order), so that each stack pads its GRUs to a similar largest size. Scores come from the
+training tests, never from the validation manoeuvres (``ObjectiveSettings``): ``one_step`` and
+``multi_step`` on the early-stopping tails, ``free_run`` on the held-out training tests
+(``tune.objective.holdout``, which the trials are trained without; the tails when there are none).
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ import contextlib
 import math
 import threading
 import time
+import warnings
 import zlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -80,13 +81,21 @@ def ask_round(handles: Sequence[StudyHandle], batch: int, n_trials: int) -> list
         study.sampler = h.new_sampler(trial_seed(h.seed, len(trials)))
         for _ in range(min(missing, _capacity(h, batch))):
             study.sampler = h.new_sampler(trial_seed(h.seed, len(study.get_trials(deepcopy=False))))
-            trial = study.ask(fixed_distributions=h.space)
+            trial = _ask(study, h.space)
             if trial.number >= n_trials + _not_counted_before(study, trial.number):
                 trial.set_user_attr(OVER_BUDGET, True)
                 study.tell(trial, state=TrialState.PRUNED)
                 continue
             tasks.append(Task(h, trial, dict(trial.params)))
     return tasks
+
+
+def _ask(study: optuna.Study, space: dict) -> optuna.Trial:
+    """``study.ask`` without Optuna's warning that storage heartbeats are for ``Study.optimize``:
+    this runner records them itself while a round is evaluated (``_heartbeats``)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
+        return study.ask(fixed_distributions=space)
 
 
 def _not_counted_before(study: optuna.Study, number: int) -> int:
