@@ -104,8 +104,6 @@ def main(argv: list[str] | None = None) -> int:
 def stage_batch(models, follow, currents, state0, sim_s: float, route_s: float) -> None:
     """The follow stage's grouped learned plant stepped bare for ``sim_s`` simulated seconds:
     per-method stacks (now) and one stack of every ensemble (before), 1 and 2 threads."""
-    import torch
-
     from auvid.control.plants import learned_members, learned_plant
     from auvid.models.dtcn import StackedDTCN
     from auvid.models.ensemble import load_predictor
@@ -142,7 +140,6 @@ def stage_batch(models, follow, currents, state0, sim_s: float, route_s: float) 
             per_s = wall / (n * plant.dt)
             print(f"{layout:34s} {threads:7d} {wall / n * 1e3:8.2f} {per_s:8.3f} "
                   f"{per_s * route_s:16.1f}")
-    torch.set_num_threads(1)
     ref = finals[("one stack per method (now)", 1)]
     worst = max(float(np.max(np.abs(v - ref))) for v in finals.values())
     print(f"largest state difference between the four after {n + 1} steps: {worst:.2e}")

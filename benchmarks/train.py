@@ -251,16 +251,16 @@ def stacks(study: str, epochs: int, trials: int, seed: int = 1) -> None:
     print(f"train, seed {seed}, {len(data.x_fit)} windows x {epochs} epochs (GRU sizes: untuned "
           f"{model.default_hparams()['neurons']}, tuned {sizes}): one stack of 12 {one:.1f} s; "
           f"one stack per ensemble {per:.1f} s (ratio {one / per:.2f})")
-    rng = np.random.default_rng(0)
-    space = cfg.tune.space
-    draws = []
-    for i in range(trials):
-        hp = {}
-        for name, b in space.items():
-            lo, hi = float(b.low), float(b.high)
-            x = np.exp(rng.uniform(np.log(lo), np.log(hi))) if b.log else rng.uniform(lo, hi)
-            hp[name] = int(round(x)) if b.get("int") else float(x)
-        draws.append(ModelSpec(data.dofs[i % len(data.dofs)], model.default_hparams() | hp, seed))
+    import optuna
+
+    from auvid.tuning.hpo import search_space
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    draw = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    space = search_space(cfg.tune.space)
+    draws = [ModelSpec(data.dofs[i % len(data.dofs)],
+                       model.default_hparams() | draw.ask(fixed_distributions=space).params, seed)
+             for i in range(trials)]
     k = int(cfg.tune.stack)
     chunks = lambda specs: [specs[c:c + k] for c in range(0, len(specs), k)]  # noqa: E731
     drawn = wall(chunks(draws))
