@@ -193,6 +193,7 @@ stages:
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
       - src/auvid/models/features.py
       - src/auvid/models/identify.py
       - src/auvid/models/lightning.py
@@ -243,6 +244,7 @@ stages:
       - src/auvid/evaluation/settings.py
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
@@ -337,6 +339,7 @@ stages:
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py

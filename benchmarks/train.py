@@ -12,7 +12,8 @@ step latency, and the input/window/target experiments of the DTCN samples.
 model-windows per second of the six DTCNs trained as one stacked network through the Lightning
 Trainer, of one DTCN in a plain PyTorch loop (the reference) and of the six one after another;
 the FLOPs of one window (forward + backward, counted) against the machine's sgemm rate measured in
-the same run (the bound); one six-model ensemble step and a 200 s free run at 25 Hz. ``--before
+the same run (the bound); one six-model ensemble step and a 200 s free run at 25 Hz, through the
+NumPy engine and through the torch module (``DTCNPredictor(engine=False)``). ``--before
 PATH`` also runs PATH's own ``benchmarks/train.py speed`` (a git worktree of an older commit, e.g.
 ``git worktree add ../auvid-before c62016a``) with the same arguments, so both appear in one run.
 
@@ -142,8 +143,6 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
     scaler = Scaler(np.zeros(10), np.ones(10), np.zeros(6), np.full(6, 1e-3))
     env = Envelope(INPUTS, np.full(10, -1e9), np.full(10, 1e9), 0.0, np.full(10, -0.35),
                    np.full(10, 0.35))
-    plant = EnsemblePlant(DTCNPredictor("dtcn", models, list(STATE[:6]), scaler, "increment"),
-                          INPUTS, 10, 0.04, env, list(STATE[:6]))
     x1 = torch.zeros(1, 10, 10)
     with torch.inference_mode():
         for _ in range(5):
@@ -152,33 +151,44 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
         for _ in range(steps):
             [m(x1) for m in models]
         one_by_one = (time.perf_counter() - start) / steps
+    print(f"the six DTCNs one by one ({threads} threads): {one_by_one * 1e3:.2f} ms per one-row "
+          "forward (networks alone)")
     state = np.zeros(12)
     state[0] = 1.5
-    plant.reset(state)
-    for _ in range(5):
-        plant.step(np.zeros(2))
-    start = time.perf_counter()
-    for _ in range(steps):
-        plant.step(np.array([0.1, 0.0]))
-    step = (time.perf_counter() - start) / steps
     n = int(round(sim_seconds / 0.04))
-    plant.reset(state)
-    start = time.perf_counter()
-    for k in range(n):
-        plant.step(np.array([0.1 * np.sign(np.sin(k / 100)), 0.0]))
-    sim = time.perf_counter() - start
-    plant6 = EnsemblePlant(plant.predictor, INPUTS, 10, 0.04, env, list(STATE[:6]))
-    plant6.reset(np.repeat(state[None], 6, axis=0))
-    start = time.perf_counter()
-    for _ in range(steps):
-        plant6.step(np.zeros((6, 2)))
-    step6 = (time.perf_counter() - start) / steps
-    print(f"ensemble step ({threads} threads): {step * 1e3:.2f} ms (target <= 0.6 ms); the six "
-          f"DTCNs one by one: {one_by_one * 1e3:.2f} ms for the networks alone "
-          f"(step/one-by-one = {step / one_by_one:.2f}); batch of 6 rows: {step6 * 1e3:.2f} ms "
-          f"per step")
-    print(f"free-running simulation of {sim_seconds:.0f} s at 25 Hz ({n} steps): {sim:.2f} s "
-          f"(target <= 3 s)")
+    finals = {}
+    # ``engine`` exists from the NumPy engine on; an older tree has the torch module only
+    kinds = [("numpy engine", {}), ("torch module", {"engine": False})] \
+        if hasattr(DTCNPredictor, "numpy_max_batch") else [("torch module", {})]
+    for label, kw in kinds:
+        predictor = DTCNPredictor("dtcn", models, list(STATE[:6]), scaler, "increment", **kw)
+        plant = EnsemblePlant(predictor, INPUTS, 10, 0.04, env, list(STATE[:6]))
+        plant.reset(state)
+        for _ in range(5):
+            plant.step(np.zeros(2))
+        start = time.perf_counter()
+        for _ in range(steps):
+            plant.step(np.array([0.1, 0.0]))
+        step = (time.perf_counter() - start) / steps
+        plant.reset(state)
+        start = time.perf_counter()
+        for k in range(n):
+            plant.step(np.array([0.1 * np.sign(np.sin(k / 100)), 0.0]))
+        sim = time.perf_counter() - start
+        finals[label] = plant.state
+        plant6 = EnsemblePlant(predictor, INPUTS, 10, 0.04, env, list(STATE[:6]))
+        plant6.reset(np.repeat(state[None], 6, axis=0))
+        start = time.perf_counter()
+        for _ in range(steps):
+            plant6.step(np.zeros((6, 2)))
+        step6 = (time.perf_counter() - start) / steps
+        print(f"[{label}] ensemble step ({threads} threads): {step * 1e3:.2f} ms (target <= 0.6 "
+              f"ms); batch of 6 rows: {step6 * 1e3:.2f} ms per step")
+        print(f"[{label}] free-running simulation of {sim_seconds:.0f} s at 25 Hz ({n} steps): "
+              f"{sim:.2f} s (target <= 3 s)")
+    if len(finals) == 2:
+        a, b = finals.values()
+        print(f"final states of the two free runs: max |difference| {np.abs(a - b).max():.2e}")
 
 
 def experiment(kind: str, study: str, dofs: list[str], epochs: int, windows: list[int]) -> None:

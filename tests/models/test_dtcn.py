@@ -74,25 +74,36 @@ def test_stacked_dtcn_equals_the_models_one_by_one():
     assert torch.allclose(ref, got, atol=1e-5)
 
 
-@pytest.mark.parametrize("batch", [1, 3, 12])
-def test_stacked_fast_inference_path_equals_the_grouped_convolutions(batch):
-    # small batches run the TCN as batched matrix products, large ones (and training) as conv1d
+ENGINE_CASES = [
+    ({"filters": 16}, [(6, 3), (8, 5), (3, 2)]),  # 1x1 skip on the first block
+    ({"filters": 10, "kernel_size": 3, "blocks": 3, "conv_layers": 1}, [(4, 2), (6, 6)]),  # no skip
+    ({"filters": 16}, [(7, 4)]),  # one model
+]
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+@pytest.mark.parametrize(("settings", "sizes"), ENGINE_CASES)
+def test_numpy_engine_equals_the_models_one_by_one(settings, sizes, batch):
+    from auvid.models.dtcn import stack_weights
+    from auvid.models.engine import NumpyDTCN
+
     torch.manual_seed(2)
-    models = [DTCN(DTCNConfig(10, 10, filters=16, neurons=n, keys=k)).eval()
-              for n, k in [(6, 3), (8, 5)]]
-    stacked = StackedDTCN(models).eval()
-    x = torch.randn(batch, 10, 10)
-    with torch.inference_mode():
-        fast = stacked(x)
-        one_by_one = torch.stack([m(x) for m in models], dim=1)
-    reference = stacked(x).detach()  # grad enabled: always the conv1d path
-    assert torch.allclose(fast, reference, atol=1e-5)
-    assert torch.allclose(fast, one_by_one, atol=1e-5)
+    models = [DTCN(DTCNConfig(10, 10, **settings, neurons=n, keys=k)).eval() for n, k in sizes]
+    engine = NumpyDTCN(stack_weights(models), models[0].cfg)
+    shared = torch.randn(batch, 10, 10)
+    own = torch.randn(batch, len(models), 10, 10)  # model m reads own[:, m]
+    with torch.no_grad():
+        ref_shared = torch.stack([m(shared) for m in models], dim=1).numpy()
+        ref_own = torch.stack([m(own[:, i]) for i, m in enumerate(models)], dim=1).numpy()
+    got = engine(shared.numpy())
+    assert got.shape == (batch, len(models)) and got.dtype == np.float32
+    np.testing.assert_allclose(got, ref_shared, atol=1e-5)
+    np.testing.assert_allclose(engine(own.numpy()), ref_own, atol=1e-5)
+    # a row's output depends on that row only
+    np.testing.assert_allclose(engine(shared.numpy()[:1]), got[:1], atol=1e-6)
 
 
-def test_traced_predictor_equals_the_eager_one_for_each_batch_shape():
-    import numpy as np
-
+def test_predictor_uses_the_engine_for_small_batches_and_the_module_for_large_ones():
     from auvid.models.baselines import DTCNPredictor
     from auvid.models.features import Scaler
 
@@ -100,14 +111,24 @@ def test_traced_predictor_equals_the_eager_one_for_each_batch_shape():
     models = [DTCN(DTCNConfig(10, 10, filters=16, neurons=n, keys=k)).eval()
               for n, k in [(6, 3), (8, 5)]]
     scaler = Scaler(np.zeros(10), np.ones(10), np.zeros(2), np.full(2, 0.1))
-    traced = DTCNPredictor("dtcn", models, ["u", "r"], scaler, "increment")
-    eager = DTCNPredictor("dtcn", models, ["u", "r"], scaler, "increment", trace=False)
+    fast = DTCNPredictor("dtcn", models, ["u", "r"], scaler, "increment")
+    module = DTCNPredictor("dtcn", models, ["u", "r"], scaler, "increment", engine=False)
+
+    class Counting:  # the real engine, recording the batch sizes it is given
+        def __init__(self, engine):
+            self.engine, self.rows = engine, []
+
+        def __call__(self, x):
+            self.rows.append(len(x))
+            return self.engine(x)
+
+    fast.engine = Counting(fast.engine)
     rng = np.random.default_rng(0)
-    for batch in (1, 3, 1, 20):  # 20 > batched_convs_max_batch: never traced
+    for batch in (1, 3, DTCNPredictor.numpy_max_batch, 20):
         x, state = rng.normal(size=(batch, 10, 10)), rng.normal(size=(batch, 12))
-        np.testing.assert_allclose(traced.predict(x, state, None), eager.predict(x, state, None),
+        np.testing.assert_allclose(fast.predict(x, state, None), module.predict(x, state, None),
                                    atol=1e-6)
-    assert set(traced._traced) == {(1, 10, 10), (3, 10, 10)}  # one trace per small shape
+    assert fast.engine.rows == [1, 3, DTCNPredictor.numpy_max_batch]  # 20: the module
 
 
 def test_stacked_refuses_mismatched_models():

@@ -50,47 +50,41 @@ class Persistence:
 
 
 class DTCNPredictor:
-    """The six per-DOF DTCNs run as one ``StackedDTCN`` in inference mode.
+    """The six per-DOF DTCNs run as one stacked network in inference mode.
 
-    Small batches (a free-running simulation steps 1-6 rows thousands of times) go through a
-    TorchScript trace of the stacked module per input shape: the same operators without Python's
-    per-call overhead, about 30 % faster there; ``trace=False`` keeps eager mode.
+    Batches of up to ``numpy_max_batch`` rows (a free-running simulation steps one to a few rows
+    thousands of times) go through ``auvid.models.engine.NumpyDTCN``, where PyTorch's per-operator
+    overhead would cost more than the arithmetic; larger ones (one-step evaluation of whole tests)
+    through the ``StackedDTCN`` module. ``engine=False`` keeps every batch on the module.
     """
 
+    numpy_max_batch: int = 6
+
     def __init__(self, name: str, models: list, dofs: list[str], scaler: Scaler, target: str,
-                 trace: bool = True):
+                 engine: bool = True):
         import torch
 
         from auvid.models.dtcn import StackedDTCN
+        from auvid.models.engine import NumpyDTCN
 
         self.name, self.dofs, self.scaler, self.target = name, list(dofs), scaler, target
         self.models = models
         self.stacked = StackedDTCN(models).eval()
-        self.trace = trace
-        self._traced: dict[tuple, object] = {}
+        self.engine = NumpyDTCN(self.stacked.weights(), self.stacked.cfg) if engine else None
         self._torch = torch
         self._y_std = scaler.y_std.astype(np.float64)
         self._y_mean = scaler.y_mean.astype(np.float64)
 
-    def _network(self, xt):
-        if not self.trace or xt.shape[0] > self.stacked.batched_convs_max_batch:
-            return self.stacked
-        key = tuple(xt.shape)
-        if key not in self._traced:
-            import warnings
-
-            torch = self._torch
-            with torch.no_grad(), warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # TorchScript's deprecation notice
-                self._traced[key] = torch.jit.freeze(
-                    torch.jit.trace(self.stacked, xt, check_trace=False).eval())
-        return self._traced[key]
+    def network(self, x_scaled: np.ndarray) -> np.ndarray:
+        """The stacked models' scaled outputs (B, D) of scaled windows (B, W, F)."""
+        if self.engine is not None and len(x_scaled) <= self.numpy_max_batch:
+            return self.engine(x_scaled)
+        torch = self._torch
+        with torch.inference_mode():
+            return self.stacked(torch.from_numpy(x_scaled)).numpy()
 
     def predict(self, x, state, rudders) -> np.ndarray:
-        torch = self._torch
-        xt = torch.from_numpy(self.scaler.x(x))
-        with torch.no_grad():  # a traced graph runs under no_grad, not inference_mode
-            out = self._network(xt)(xt).numpy().astype(np.float64)
+        out = self.network(self.scaler.x(x)).astype(np.float64)
         return to_next(out * self._y_std + self._y_mean, state, self.dofs, self.target)
 
 

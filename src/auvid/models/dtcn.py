@@ -7,9 +7,9 @@ sequence) -> linear head on the last time step. One such model per DOF (multi-in
 
 ``StackedDTCN`` runs several trained DTCNs (one per DOF, possibly of different sizes) as one module:
 grouped convolutions, one batched GRU recurrence over zero-padded hidden states and padded batched
-attention. It gives the
-same numbers as running the models one by one, with about a sixth of the operator calls, which is
-what makes an ensemble step fast enough for free-running simulation.
+attention. It gives the same numbers as running the models one by one, with about a sixth of the
+operator calls; ``auvid.models.engine.NumpyDTCN`` runs the same stacked weights with NumPy for the
+few-row batches of free-running simulation on the CPU.
 """
 
 from __future__ import annotations
@@ -220,21 +220,16 @@ def stack_weights(models: list[DTCN]) -> dict[str, torch.Tensor]:
 
 
 def stacked_forward(W: dict[str, torch.Tensor], cfg: DTCNConfig, M: int, x: torch.Tensor,
-                    training: bool = False, tcn=None) -> torch.Tensor:
+                    training: bool = False) -> torch.Tensor:
     """M stacked DTCNs on one window batch; ``W`` from ``stack_weights``.
 
     ``x`` is (B, W, F), one input for every model, or (B, M, W, F), model m reading ``x[:, m]``
-    (a rollout feeds each model its own predictions). Returns (B, M). ``tcn`` optionally replaces
-    the TCN part for a shared input (a function of (B, F, L) giving the (B, 2M*filters, L) outputs
-    of the 2M TCNs, the backward ones on the time-reversed input).
+    (a rollout feeds each model its own predictions). Returns (B, M).
     """
     B, L = x.shape[0], x.shape[-2]
     F = cfg.filters
     xc = x.transpose(-1, -2)
-    if tcn is not None and x.dim() == 3:
-        y = tcn(xc)
-    else:
-        y = _tcn_grouped(W, cfg, M, xc, training)
+    y = _tcn_grouped(W, cfg, M, xc, training)
     fwd = y[:, :M * F].reshape(B, M, F, L)
     bwd = y[:, M * F:].reshape(B, M, F, L).flip(-1)
     seq = torch.cat([fwd, bwd], dim=2)  # (B, M, 2F, L)
@@ -489,11 +484,8 @@ def exp_avg_step(exp_avg: torch.Tensor, denom: torch.Tensor, step_size: torch.Te
 class StackedDTCN(nn.Module):
     """Several trained DTCNs (same inputs, window and Table 2 settings) frozen as one module for
     inference. (B, W, F) -> (B, M): column m is model m's output. Exact up to float rounding.
+    (Free-running simulation of a few rows on the CPU: ``auvid.models.engine.NumpyDTCN``.)
     """
-
-    # In inference on small batches (free-running simulation) the grouped convolutions run as
-    # batched matrix products: 30-40 % faster there, slower than conv1d on large batches.
-    batched_convs_max_batch: int = 8
 
     def __init__(self, models: list[DTCN]):
         super().__init__()
@@ -505,53 +497,9 @@ class StackedDTCN(nn.Module):
         for name, t in W.items():
             self.register_buffer(name.replace(".", "_"), t)
         self.hmax = int(W["w_hh"].shape[1])
-        self._conv_plan = self._batched_conv_plan(W)
 
     def weights(self) -> dict[str, torch.Tensor]:
         return {n: getattr(self, n.replace(".", "_")) for n in self._names}
 
-    def _batched_conv_plan(self, W) -> list:
-        """The grouped TCN convolutions as batched matrix products (faster than a grouped conv1d
-        on CPU for short windows): per block, [(weight (G, out, in*k), bias (G, out, 1), k,
-        dilation) per conv layer] and the 1x1 skip weights (or None)."""
-        G, cfg = 2 * self.M, self.cfg
-        plan = []
-        for b in range(cfg.blocks):
-            layers = []
-            for j in range(cfg.conv_layers):
-                w = W[f"tcn{b}.{j}.w"]  # (G*out, in, k)
-                layers.append((w.reshape(G, w.shape[0] // G, -1).clone(),
-                               W[f"tcn{b}.{j}.b"].reshape(G, -1, 1).clone(), cfg.kernel_size,
-                               2 ** b))
-            skip = None
-            if f"skip{b}.w" in W:
-                w = W[f"skip{b}.w"]
-                skip = (w.reshape(G, w.shape[0] // G, -1).clone(),
-                        W[f"skip{b}.b"].reshape(G, -1, 1).clone())
-            plan.append((layers, skip))
-        return plan
-
-    def _tcn_batched(self, xc: torch.Tensor) -> torch.Tensor:
-        """The TCNs in eval mode (dropout is the identity) as one batched matrix product per
-        convolution: (B, C, L) -> (B, 2M*filters, L)."""
-        M, (B, _, L) = self.M, xc.shape
-        xg = torch.stack([xc, xc.flip(-1)]).permute(0, 2, 1, 3)  # (2, C, B, L)
-        x = xg[:, None].expand(2, M, *xg.shape[1:]).reshape(2 * M, -1, B, L)
-        G = x.shape[0]
-        for layers, skip in self._conv_plan:
-            h = x
-            for w, b, k, d in layers:
-                cols = nn.functional.pad(h, ((k - 1) * d, 0)).unfold(-1, (k - 1) * d + 1, 1)
-                # (G, C, B, L, k) -> (G, C*k, B*L), C-major like the conv weight
-                cols = cols[..., ::d].permute(0, 1, 4, 2, 3).reshape(G, -1, B * L)
-                h = torch.relu(torch.baddbmm(b, w, cols)).view(G, -1, B, L)
-            res = x if skip is None else \
-                torch.baddbmm(skip[1], skip[0], x.reshape(G, -1, B * L)).view(G, -1, B, L)
-            x = torch.relu(h + res)
-        return x.permute(2, 0, 1, 3).reshape(B, G * self.filters, L)
-
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        small = not (self.training or torch.is_grad_enabled()) and \
-            x.shape[0] <= self.batched_convs_max_batch
-        return stacked_forward(self.weights(), self.cfg, self.M, x, self.training,
-                               tcn=self._tcn_batched if small else None)
+        return stacked_forward(self.weights(), self.cfg, self.M, x, self.training)
