@@ -252,7 +252,12 @@ def test_grouped_plant_of_two_methods_steps_each_ensemble_as_alone(tiny_study, t
     from synthetic import tiny_settings
 
     from auvid.models import store
-    from auvid.models.ensemble import load_ensemble, load_ensembles
+    from auvid.models.ensemble import (
+        GroupedDTCNPredictor,
+        load_ensemble,
+        load_ensembles,
+        load_predictor,
+    )
     from auvid.models.training import FitResult, ModelSpec, prepare
 
     model, train = tiny_settings()
@@ -297,3 +302,5 @@ def test_grouped_plant_of_two_methods_steps_each_ensemble_as_alone(tiny_study, t
     with pytest.raises(PlantDiverged, match=r"^dbo-dtcn/s3 ensemble left its training envelope .*"
                                             r"\(batch 3\): u = 1000"):
         grouped.reset(far)
+    with pytest.raises(ValueError, match="2 labels for 3 ensembles"):
+        GroupedDTCNPredictor([load_predictor(root, m, s)[0] for m, s in members], ["a", "b"])

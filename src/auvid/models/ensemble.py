@@ -292,9 +292,10 @@ class GroupedDTCNPredictor:
     a tuned method's sizes differ from the untuned one's); each model reads only its ensemble's
     rows (per-model inputs), so K ensembles of B rows cost about one ensemble of K*B rows in
     operator calls. ``set_groups`` gives the full batch's groups, ``select_rows`` / ``keep_rows``
-    follow a plant that steps a subset of them."""
+    follow a plant that steps a subset of them. ``labels`` name the ensembles in messages
+    (default: their method names)."""
 
-    def __init__(self, predictors: list):
+    def __init__(self, predictors: list, labels: list[str] | None = None):
         from auvid.models.dtcn import StackedDTCN
 
         first = predictors[0]
@@ -307,7 +308,9 @@ class GroupedDTCNPredictor:
         self.names = [p.name for p in predictors]
         self.name, self.dofs, self.scaler, self.target = "grouped", first.dofs, first.scaler, first.target
         self.K, self.D = len(predictors), len(first.dofs)
-        self.labels = list(self.names)  # load_ensembles: "<method>/s<seed>"
+        self.labels = list(self.names) if labels is None else list(labels)
+        if len(self.labels) != self.K:
+            raise ValueError(f"grouped predictor: {len(self.labels)} labels for {self.K} ensembles")
         # (ensemble indices, their stacked network) per method, in order of first appearance
         self.stacks = []
         for name in dict.fromkeys(self.names):
@@ -316,17 +319,29 @@ class GroupedDTCNPredictor:
             self.stacks.append((members, net))
         self._y_std, self._y_mean = first._y_std, first._y_mean
         self._all = np.zeros(0, int)
-        self.groups = np.zeros(0, int)
+        self._set(np.zeros(0, int))
+
+    def _set(self, groups: np.ndarray) -> None:
+        """The rows' groups, and per stack the rows of each member ensemble (padded to the largest
+        count with its first row) as a (members, P) table, or None when none of its rows sails."""
+        self.groups = groups
+        self._tables = []
+        for members, _ in self.stacks:
+            rows = [np.flatnonzero(groups == k) for k in members]
+            P = max(len(r) for r in rows)
+            table = None if P == 0 else \
+                np.stack([np.r_[r, np.full(P - len(r), r[0] if len(r) else 0)] for r in rows])
+            self._tables.append((rows, table))
 
     def set_groups(self, groups) -> None:
         self._all = np.asarray(groups, int)
-        self.groups = self._all.copy()
+        self._set(self._all.copy())
 
     def select_rows(self, rows) -> None:
-        self.groups = self._all[np.asarray(rows, int)]
+        self._set(self._all[np.asarray(rows, int)])
 
     def keep_rows(self, rows) -> None:
-        self.groups = self.groups[np.asarray(rows, int)]
+        self._set(self.groups[np.asarray(rows, int)])
 
     def member_of(self, row: int) -> str:
         """The ensemble (``labels``, e.g. ``dbo-dtcn/s2``) that simulates batch ``row``."""
@@ -337,18 +352,15 @@ class GroupedDTCNPredictor:
 
         from auvid.models.baselines import to_next
 
-        B, g = len(x), self.groups
-        if len(g) != B:
-            raise ValueError(f"grouped predictor: {B} rows but {len(g)} row groups")
+        B = len(x)
+        if len(self.groups) != B:
+            raise ValueError(f"grouped predictor: {B} rows but {len(self.groups)} row groups")
         xs = self.scaler.x(x)
         out = np.empty((B, self.D))
-        for members, net in self.stacks:
-            rows = [np.flatnonzero(g == k) for k in members]
-            P = max(len(r) for r in rows)
-            if P == 0:  # no row of these ensembles is sailing
+        for (members, net), (rows, table) in zip(self.stacks, self._tables, strict=True):
+            if table is None:  # no row of these ensembles is sailing
                 continue
-            # each ensemble's rows, padded to the largest count with its first row
-            table = np.stack([np.r_[r, np.full(P - len(r), r[0] if len(r) else 0)] for r in rows])
+            P = table.shape[1]
             xp = np.repeat(xs[table].transpose(1, 0, 2, 3), self.D, axis=1)  # (P, K*D, W, F)
             with torch.no_grad():
                 y = net(torch.from_numpy(np.ascontiguousarray(xp))).numpy()
@@ -370,8 +382,7 @@ def load_ensembles(models_dir, members: list[tuple[str, int | None]]) -> Ensembl
             raise ValueError(f"load_ensembles: {method} is not a DTCN method")
         preds.append(pred)
     _, envelope = scaling_of(meta, members[0][0])
-    grouped = GroupedDTCNPredictor(preds)
-    grouped.labels = [f"{m}/s{s}" for m, s in members]
+    grouped = GroupedDTCNPredictor(preds, [f"{m}/s{s}" for m, s in members])
     return EnsemblePlant(grouped, meta["inputs"], meta["window"], meta["dt"], envelope,
                          meta["dofs"], "+".join(grouped.labels))
 
