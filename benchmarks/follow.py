@@ -7,6 +7,8 @@ simulated seconds on the paper's Table 9 route (or ``--route folder`` with waypo
 same plant is stepped bare (no guidance or control) for the same number of steps: the reference.
 Printed: wall seconds per simulated second, the ratio closed loop / bare plant (the controller's
 overhead), and the projected wall time of the whole sweep along the route (target < 60 s on 2 cores).
+The learned plant runs its few-row steps on the NumPy engine (``auvid.models.engine``); the row
+``learned, torch`` is the same plant with every step on the torch module, in the same run.
 ``--full`` runs the whole sweep instead of projecting it. ``--stage`` also times the follow
 stage's own learned batch (every ensemble it sails, ``follow.learned_method`` and
 ``follow.compare_methods`` on every seed, x the six currents, one grouped plant) on 1 and 2 torch
@@ -72,13 +74,17 @@ def main(argv: list[str] | None = None) -> int:
     learned, why = ensemble_plant(args.models, follow.learned_method, args.threads)
     if learned is not None:
         plants["learned"] = learned
+        if getattr(learned.predictor, "engine", None) is not None:
+            module, _ = ensemble_plant(args.models, follow.learned_method, args.threads)
+            module.predictor.engine = None  # every batch on the torch module, as before the engine
+            plants["learned, torch"] = module
     else:
         print(f"learned plant: skipped ({why})")
 
     sim_s = route_s if args.full else args.sim_s
     print(f"route {length:.0f} m (~{route_s:.0f} s at cruise speed); batch of {len(currents)} currents; "
           f"{'full sweep' if args.full else f'{sim_s:.0f} simulated s'} per plant; torch threads {args.threads}")
-    print(f"{'plant':8s} {'dt':>6s} {'loop s/sim-s':>13s} {'bare s/sim-s':>13s} {'ratio':>6s} "
+    print(f"{'plant':14s} {'dt':>6s} {'loop s/sim-s':>13s} {'bare s/sim-s':>13s} {'ratio':>6s} "
           f"{'sweep (proj.) s':>16s}")
     for name, plant in plants.items():
         start = time.perf_counter()
@@ -93,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
             plant.step(np.zeros((len(currents), 2)))
         bare = time.perf_counter() - start
         per_s = loop / max(simulated, 1e-9)
-        print(f"{name:8s} {plant.dt:6.3f} {per_s:13.4f} {bare / max(simulated, 1e-9):13.4f} "
+        print(f"{name:14s} {plant.dt:6.3f} {per_s:13.4f} {bare / max(simulated, 1e-9):13.4f} "
               f"{loop / max(bare, 1e-9):6.2f} {per_s * route_s:16.1f}"
               + ("" if not args.full else f"   statuses {[r.status for r in runs]}"))
     if args.stage:
