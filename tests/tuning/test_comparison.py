@@ -48,6 +48,24 @@ def test_every_optimiser_gets_exactly_the_budget(name):
     assert np.all(np.diff(r.curve) <= 0) and np.isfinite(r.curve[-1])
 
 
+@pytest.mark.parametrize("name", ["dbo", "dbo-ordered", "dbo-centroid"])
+def test_dbo_variants_run_the_core_with_its_named_options(name):
+    from auvid.tuning.comparison import DBO_VARIANTS
+    from auvid.tuning.dbo import DBO, VARIANTS
+    from auvid.tuning.functions import make_objective
+
+    assert set(DBO_VARIANTS) == set(VARIANTS)
+    r = run_one(name, "F1", 3, "shifted-rotated", seed=1, budget=40, population=8)
+    func, lb, ub = make_objective("F1", 3, "shifted-rotated")
+    pop, max_iter = schedule(40, 8)
+    opt, values = DBO(lb, ub, pop=pop, max_iter=max_iter, seed=1, **VARIANTS[name]), []
+    while len(values) < 40:
+        xs = opt.ask()
+        opt.tell(xs, [func(x) for x in xs])
+        values += [func(x) for x in xs]
+    assert r.curve[-1] == min(values[:40])
+
+
 def test_swarm_schedule_fills_the_budget_with_the_papers_setting():
     assert schedule(15030, 30) == (30, 500)  # 30 x (500 iterations + the initial population)
     assert schedule(40, 30) == (10, 3)

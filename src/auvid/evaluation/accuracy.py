@@ -148,6 +148,17 @@ def improvement_table(acc: pd.DataFrame, pairs) -> pd.DataFrame:
                                        "r2_improvement_pct", "smape_improvement_pct"])
 
 
+def free_frame(frame: pd.DataFrame, p) -> pd.DataFrame:
+    """The test's ``frame`` with the free run's states of ``p`` in place of the recorded ones (the
+    data's columns only: a DOF the data lack is not added), cut after the step the plant stopped
+    at."""
+    sim = frame.copy()
+    for j, c in enumerate(STATE):
+        if c in sim.columns:
+            sim[c] = p.free[:, j]
+    return sim if p.stop_step is None else sim.iloc[:p.stop_step + 1]
+
+
 def overshoot_table(preds: dict, tables: dict, manifest, reference: str,
                     truth_tables: dict | None = None) -> pd.DataFrame:
     """Table 7: first and second overshoot angles of the zigzags, free-running vs the data, per
@@ -170,13 +181,8 @@ def overshoot_table(preds: dict, tables: dict, manifest, reference: str,
             p = per_test[n]
             if p.free is None:
                 continue
-            sim = frame.copy()
-            for j, c in enumerate(STATE):
-                sim[c] = p.free[:, j]
-            if p.stop_step is not None:
-                sim = sim.iloc[:p.stop_step + 1]
             row = _osa_row(method, seed, n, info.kind,
-                           maneuver_metrics(sim, info.kind, info.check_deg), ref)
+                           maneuver_metrics(free_frame(frame, p), info.kind, info.check_deg), ref)
             angle = "heading" if info.kind == "hzz" else "pitch"
             if p.stop_step is not None:
                 row["note"] = (f"stopped at step {p.stop_step} ({p.stop_reason.split(':')[0]}); "
@@ -227,13 +233,9 @@ def turning_table(preds: dict, tables: dict, manifest, reference: str) -> pd.Dat
             p = per_test[n]
             if p.free is None:
                 continue
-            sim = frame.copy()
-            for j, c in enumerate(STATE):
-                if c in sim.columns:  # a DOF the data lack is not added
-                    sim[c] = p.free[:, j]
+            sim = free_frame(frame, p)
             note = ""
             if p.stop_step is not None:
-                sim = sim.iloc[:p.stop_step + 1]
                 note = (f"stopped at step {p.stop_step} ({p.stop_reason.split(':')[0]}); metrics "
                         "reached before that are measured, no steady turn rate")
             m = metrics(sim) if len(sim) > 2 else dict.fromkeys(TURNING)

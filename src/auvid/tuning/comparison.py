@@ -25,9 +25,7 @@ import numpy as np
 
 from auvid.tuning.functions import BENCHMARKS, VARIANTS, make_objective
 
-# DBO core variants: the paper's (DBO.m step by step), the ordered clipping, and the debiased
-# option (centroid coordinates with the ordered clipping: no fixed origin, no sign asymmetry)
-DBO_VARIANTS = ("dbo", "dbo-ordered", "dbo-centroid")
+DBO_VARIANTS = ("dbo", "dbo-ordered", "dbo-centroid")  # auvid.tuning.dbo.VARIANTS
 OPTUNA_SAMPLERS = ("tpe", "cmaes-optuna", "gp", "dbo-sampler")
 NIAPY = ("pso", "gwo", "hho", "de")
 SWARM = ("woa", "ssa", "rime", "bwo")
@@ -159,10 +157,9 @@ def run_one(optimiser: str, function: str, dim: int, variant: str, seed: int, bu
     try:
         if optimiser in DBO_VARIANTS:
             from auvid.tuning.dbo import DBO
+            from auvid.tuning.dbo import VARIANTS as DBO_OPTIONS
 
-            opt = DBO(lb, ub, pop=pop, max_iter=max_iter, seed=seed,
-                      centre="centroid" if optimiser == "dbo-centroid" else "origin",
-                      reference_bounds=optimiser == "dbo")
+            opt = DBO(lb, ub, pop=pop, max_iter=max_iter, seed=seed, **DBO_OPTIONS[optimiser])
             while True:
                 xs = opt.ask()
                 opt.tell(xs, [rec(x) for x in xs])

@@ -61,6 +61,14 @@ GROUP_FRACTIONS = (P_ROLLERS, 0.4, 19 / 30)  # the extension's cumulative bounda
 
 PHASES = ("init", "roll", "rest")
 CENTRES = ("origin", "centroid")
+# The named core variants as ``DBO`` options: the paper's (DBO.m step by step), the ordered
+# clipping, and the debiased option (centroid coordinates with the ordered clipping: no fixed
+# origin, no sign asymmetry).
+VARIANTS = {
+    "dbo": {"centre": "origin", "reference_bounds": True},
+    "dbo-ordered": {"centre": "origin", "reference_bounds": False},
+    "dbo-centroid": {"centre": "centroid", "reference_bounds": False},
+}
 
 
 def _round_half_up(v: float) -> int:

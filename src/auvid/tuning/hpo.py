@@ -45,12 +45,12 @@ def make_sampler(name: str, seed: int, n_trials: int, population: int = 4,
     personal bests, ordered clipping: ``auvid.tuning.dbo.DBO``)."""
     s = optuna.samplers
     if name in ("dbo", "dbo-centroid"):
+        from auvid.tuning.dbo import VARIANTS
         from auvid.tuning.sampler import DBOSampler
 
-        debiased = {"centre": "centroid", "reference_bounds": False} if name == "dbo-centroid" else {}
         return DBOSampler(population_size=population,
                           n_generations=max(1, n_trials // population - 1), seed=seed,
-                          search_space=space, **debiased)
+                          search_space=space, **VARIANTS[name])
     makers: dict[str, Callable[[], optuna.samplers.BaseSampler]] = {
         "tpe": lambda: s.TPESampler(seed=seed),
         "cmaes": lambda: s.CmaEsSampler(seed=seed, warn_independent_sampling=False),
