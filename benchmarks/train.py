@@ -157,10 +157,7 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
     state[0] = 1.5
     n = int(round(sim_seconds / 0.04))
     finals = {}
-    # ``engine`` exists from the NumPy engine on; an older tree has the torch module only
-    kinds = [("numpy engine", {}), ("torch module", {"engine": False})] \
-        if hasattr(DTCNPredictor, "numpy_max_batch") else [("torch module", {})]
-    for label, kw in kinds:
+    for label, kw in (("numpy engine", {}), ("torch module", {"engine": False})):
         predictor = DTCNPredictor("dtcn", models, list(STATE[:6]), scaler, "increment", **kw)
         plant = EnsemblePlant(predictor, INPUTS, 10, 0.04, env, list(STATE[:6]))
         plant.reset(state)
@@ -186,9 +183,8 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
               f"ms); batch of 6 rows: {step6 * 1e3:.2f} ms per step")
         print(f"[{label}] free-running simulation of {sim_seconds:.0f} s at 25 Hz ({n} steps): "
               f"{sim:.2f} s (target <= 3 s)")
-    if len(finals) == 2:
-        a, b = finals.values()
-        print(f"final states of the two free runs: max |difference| {np.abs(a - b).max():.2e}")
+    a, b = finals.values()
+    print(f"final states of the two free runs: max |difference| {np.abs(a - b).max():.2e}")
 
 
 def experiment(kind: str, study: str, dofs: list[str], epochs: int, windows: list[int]) -> None:
