@@ -23,9 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvid.tuning.dbo import VARIANTS as DBO_OPTIONS
 from auvid.tuning.functions import BENCHMARKS, VARIANTS, make_objective
 
-DBO_VARIANTS = ("dbo", "dbo-ordered", "dbo-centroid")  # auvid.tuning.dbo.VARIANTS
+DBO_VARIANTS = tuple(DBO_OPTIONS)
 OPTUNA_SAMPLERS = ("tpe", "cmaes-optuna", "gp", "dbo-sampler")
 NIAPY = ("pso", "gwo", "hho", "de")
 SWARM = ("woa", "ssa", "rime", "bwo")
@@ -157,7 +158,6 @@ def run_one(optimiser: str, function: str, dim: int, variant: str, seed: int, bu
     try:
         if optimiser in DBO_VARIANTS:
             from auvid.tuning.dbo import DBO
-            from auvid.tuning.dbo import VARIANTS as DBO_OPTIONS
 
             opt = DBO(lb, ub, pop=pop, max_iter=max_iter, seed=seed, **DBO_OPTIONS[optimiser])
             while True:
