@@ -1,6 +1,8 @@
 """Does a tuning objective see model quality? Rank correlation with free-running validation accuracy.
 
-    python benchmarks/objective_rank.py [--study DIR] [--configs 24] [--seed 0] [--full] [-- overrides]
+    python benchmarks/objective_rank.py [--study DIR] [--configs 24] [--seed 0] [--full]
+                                        [--full-val] [--caps 100 400] [--trial-batch 16]
+                                        [-- overrides]
 
 In the study folder DIR (conf/, data/denoised, data/truth) it draws ``--configs`` random
 hyperparameter sets per DOF from ``tune.space`` (what a random-sampler study's trials are), trains
@@ -14,6 +16,11 @@ manoeuvres never enter an objective. Printed per DOF: Spearman's rho of each obj
 score (positive: the objective ranks models as the simulation does), and with ``--full`` the rho
 between the tuning-fidelity objective and the same objective after a full training (train.epochs
 on every train.window_stride-th window: does the cheap trial rank configurations the same way).
+With ``--full-val`` each configuration is also trained at full budget and free-run on the
+validation manoeuvres (with the same partners): the rho of each trial-fidelity objective with
+that score says whether a cheap trial ranks configurations as the final models will simulate.
+``--caps`` adds the free-run objective capped at each of these step counts (same trial models);
+``--trial-batch`` sets a trial's minibatch size (the full-budget models keep train.batch_size).
 """
 
 from __future__ import annotations
@@ -62,6 +69,9 @@ def main() -> None:
     ap.add_argument("--dofs", nargs="+", default=None)
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--multi-horizon", type=int, default=25)
+    ap.add_argument("--full-val", action="store_true")
+    ap.add_argument("--caps", nargs="*", type=int, default=[])
+    ap.add_argument("--trial-batch", type=int, default=None)
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
     import torch
@@ -85,6 +95,8 @@ def main() -> None:
     moves = moving_dofs(truth, data.dofs)
     none = replace(train.simulation, mode="none")
     fs = FitSettings.from_train(train, args.seed, epochs=t.epochs, simulation=none)
+    if args.trial_batch:  # a trial's minibatch size (the final models keep train.batch_size)
+        fs = replace(fs, batch_size=args.trial_batch)
     s = t.objective.stride
     # multi_step: --horizon-step rollouts; free_run: capped at tune.objective.horizon when the
     # composed objective is free_run (as the tune stage does), else each test whole
@@ -100,7 +112,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     dofs = args.dofs or data.dofs
     print(f"{args.configs} random configurations per DOF, seed {args.seed}, trial budget "
-          f"{fs.epochs} epochs on {len(data.x_fit)} windows; multi-step horizon {h}, stride {s}; "
+          f"{fs.epochs} epochs on {len(data.x_fit)} windows, batch {fs.batch_size}; multi-step "
+          f"horizon {h}, stride {s}; "
           f"free run {'capped at ' + str(cap) if cap else 'whole'} on "
           f"{list(data.holdout) or 'the early-stopping tails'}")
     print(f"{'dof':4s} {'rho(one_step, val)':>19s} {'rho(multi_step, val)':>21s} "
@@ -123,9 +136,25 @@ def main() -> None:
                                          moves) for i in ok])
         line = (f"{d:4s} {spearmanr(one, val).statistic:19.2f} "
                 f"{spearmanr(multi, val).statistic:21.2f} {spearmanr(tail, val).statistic:19.2f}")
+        capped = {c: multi_step_scores([results[i].model for i in ok], [d] * len(ok), data, None,
+                                       s, max_steps=c) for c in args.caps}
+        for c, sc in capped.items():
+            line += f"  rho(free_run {c}, val) {spearmanr(sc, val).statistic:.2f}"
+        full = fit([ModelSpec(d, cfgs[i], args.seed) for i in ok], full_data, model,
+                   FitSettings.from_train(train, args.seed, simulation=none)) \
+            if args.full or args.full_val else None
+        if args.full_val:
+            fval = np.array([validation_score(ref | {d: r.model}, d, data, tables, truth, moves)
+                             for r in full])
+            line += (f"  | full-budget val: rho with one_step {spearmanr(one, fval).statistic:.2f}, "
+                     f"multi_step {spearmanr(multi, fval).statistic:.2f}, free_run "
+                     f"{spearmanr(tail, fval).statistic:.2f}")
+            line += "".join(f", free_run {c} {spearmanr(sc, fval).statistic:.2f}"
+                            for c, sc in capped.items())
+            line += (f", trial val {spearmanr(val, fval).statistic:.2f}; best full val by "
+                     f"free_run {fval[np.argmin(tail)]:.3f}, oracle {fval.min():.3f}, "
+                     f"median {np.median(fval):.3f}")
         if args.full:
-            full = fit([ModelSpec(d, cfgs[i], args.seed) for i in ok], full_data, model,
-                       FitSettings.from_train(train, args.seed, simulation=none))
             fm = multi_step_scores([r.model for r in full], [d] * len(full), full_data, h, s)
             line += f"  {spearmanr(multi, fm).statistic:41.2f}"
         line += (f"  {val[np.argmin(one)]:.3f} / {val[np.argmin(multi)]:.3f} / "

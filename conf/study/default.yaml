@@ -1,4 +1,5 @@
 # @package _global_
-# The full default study on 2 CPU cores (reduced budgets), at most 30 minutes.
+# The full default study on 2 CPU cores (reduced budgets); target 30 minutes, measured times in
+# README.md (Measured).
 study:
   profile: default
