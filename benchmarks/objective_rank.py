@@ -10,7 +10,8 @@ each one as a tuning trial does (``tune.epochs`` on every ``tune.window_stride``
 and scores it by the objectives of ``auvid.tuning.objective`` (one-step RMSE; multi-step
 rollout error relative to persistence; the same over each test's whole early-stopping tail). Its free-running validation score is measured by putting
 the trial's model into an ensemble with the untuned models of the other DOFs (trained as ``auvid
-train`` trains them, at full budget) and free-running the validation manoeuvres: sqrt(1 - R2) against the clean truth, averaged
+train`` trains them, at full budget; each model scaled as the data it was trained on, ``Members``)
+and free-running the validation manoeuvres: sqrt(1 - R2) against the clean truth, averaged
 over the manoeuvres where the DOF moves (a run the plant stopped scores 10). The validation
 manoeuvres never enter an objective. Printed per DOF: Spearman's rho of each objective with that
 score (positive: the objective ranks models as the simulation does), and with ``--full`` the rho
@@ -48,13 +49,42 @@ def draw(space: dict, n: int, rng: np.random.Generator) -> list[dict]:
     return out
 
 
-def validation_score(models: dict, dof: str, data, tables, truth, moves) -> float:
-    from auvid.evaluation import accuracy
-    from auvid.models.baselines import DTCNPredictor
+class Members:
+    """One ensemble of DTCNs trained on differently prepared data: ``members`` {dof: (model,
+    scaler)}, each model run with the scaler it was trained with (a trial's data leaves the
+    held-out tests out and strides the windows, so its scaler is not the full data's), the models
+    that share a scaler stacked."""
 
-    pred = DTCNPredictor("m", [models[d] for d in data.dofs], data.dofs, data.scaler, data.target)
+    def __init__(self, members: dict, dofs: list[str], target: str):
+        from auvid.models.baselines import DTCNPredictor
+        from auvid.models.features import Scaler
+
+        self.dofs, groups = list(dofs), {}
+        for d in self.dofs:
+            groups.setdefault(id(members[d][1]), []).append(d)
+        self.parts = []
+        for names in groups.values():
+            sc = members[names[0]][1]
+            idx = [self.dofs.index(d) for d in names]
+            one = Scaler(sc.x_mean, sc.x_std, sc.y_mean[idx], sc.y_std[idx])
+            self.parts.append((idx, DTCNPredictor("m", [members[d][0] for d in names], names, one,
+                                                  target)))
+
+    def predict(self, x, state, rudders) -> np.ndarray:
+        out = np.empty((len(x), len(self.dofs)))
+        for idx, p in self.parts:
+            out[:, idx] = p.predict(x, state, rudders)
+        return out
+
+
+def validation_score(members: dict, dof: str, data, envelope, tables, truth, moves) -> float:
+    """sqrt(1 - R2) of ``dof``'s free run against the truth, averaged over the validation
+    manoeuvres where it moves; ``members`` as ``Members``."""
+    from auvid.evaluation import accuracy
+
+    pred = Members(members, data.dofs, data.target)
     meta = {"inputs": data.inputs, "dofs": data.dofs, "window": data.window, "dt": data.dt}
-    preds = accuracy.predict_all({("m", 0): (pred, data.envelope)}, meta, tables, ["free-running"])
+    preds = accuracy.predict_all({("m", 0): (pred, envelope)}, meta, tables, ["free-running"])
     acc = accuracy.accuracy_table(preds, truth, data.dofs, data.window, "truth")
     acc = acc[(acc.dof == dof) & acc.test.isin([t for t in tables if moves[(t, dof)]])]
     s = np.where(acc["complete"], np.sqrt(np.clip(1 - acc["r2"], 0, None)), STOPPED)
@@ -106,9 +136,9 @@ def main() -> None:
     # the other DOFs of the validation ensemble: the untuned models fully trained (as `auvid
     # train` trains them), so that the score measures the trial's DOF, not its partners
     full_data = prepare(cfg.paths.denoised, model, train)
-    ref = {r.dof: r.model for r in fit([ModelSpec(d, model.default_hparams(), args.seed)
-                                        for d in data.dofs], full_data, model,
-                                       FitSettings.from_train(train, args.seed, simulation=none))}
+    partners = fit([ModelSpec(d, model.default_hparams(), args.seed) for d in data.dofs],
+                   full_data, model, FitSettings.from_train(train, args.seed, simulation=none))
+    ref = {r.dof: (r.model, full_data.scaler) for r in partners}
     rng = np.random.default_rng(args.seed)
     dofs = args.dofs or data.dofs
     print(f"{args.configs} random configurations per DOF, seed {args.seed}, trial budget "
@@ -132,8 +162,8 @@ def main() -> None:
         # free_run: whole held-out training tests (tune.objective.holdout) or the tails
         tail = multi_step_scores([results[i].model for i in ok], [d] * len(ok), data, None, s,
                                  max_steps=cap)
-        val = np.array([validation_score(ref | {d: results[i].model}, d, data, tables, truth,
-                                         moves) for i in ok])
+        val = np.array([validation_score(ref | {d: (results[i].model, data.scaler)}, d, data,
+                                         full_data.envelope, tables, truth, moves) for i in ok])
         line = (f"{d:4s} {spearmanr(one, val).statistic:19.2f} "
                 f"{spearmanr(multi, val).statistic:21.2f} {spearmanr(tail, val).statistic:19.2f}")
         capped = {c: multi_step_scores([results[i].model for i in ok], [d] * len(ok), data, None,
@@ -144,7 +174,8 @@ def main() -> None:
                    FitSettings.from_train(train, args.seed, simulation=none)) \
             if args.full or args.full_val else None
         if args.full_val:
-            fval = np.array([validation_score(ref | {d: r.model}, d, data, tables, truth, moves)
+            fval = np.array([validation_score(ref | {d: (r.model, full_data.scaler)}, d, data,
+                                              full_data.envelope, tables, truth, moves)
                              for r in full])
             line += (f"  | full-budget val: rho with one_step {spearmanr(one, fval).statistic:.2f}, "
                      f"multi_step {spearmanr(multi, fval).statistic:.2f}, free_run "
