@@ -125,7 +125,7 @@ def main() -> None:
     moves = moving_dofs(truth, data.dofs)
     none = replace(train.simulation, mode="none")
     fs = FitSettings.from_train(train, args.seed, epochs=t.epochs, simulation=none)
-    if args.trial_batch:  # a trial's minibatch size (the final models keep train.batch_size)
+    if args.trial_batch is not None:  # a trial's minibatch size (the final models keep train.batch_size)
         fs = replace(fs, batch_size=args.trial_batch)
     s = t.objective.stride
     # multi_step: --horizon-step rollouts; free_run: capped at tune.objective.horizon when the
@@ -166,8 +166,9 @@ def main() -> None:
                                          full_data.envelope, tables, truth, moves) for i in ok])
         line = (f"{d:4s} {spearmanr(one, val).statistic:19.2f} "
                 f"{spearmanr(multi, val).statistic:21.2f} {spearmanr(tail, val).statistic:19.2f}")
-        capped = {c: multi_step_scores([results[i].model for i in ok], [d] * len(ok), data, None,
-                                       s, max_steps=c) for c in args.caps}
+        capped = {c: tail if c == cap else multi_step_scores(
+            [results[i].model for i in ok], [d] * len(ok), data, None, s, max_steps=c)
+            for c in args.caps}  # a cap equal to the objective's own is its score already
         for c, sc in capped.items():
             line += f"  rho(free_run {c}, val) {spearmanr(sc, val).statistic:.2f}"
         full = fit([ModelSpec(d, cfgs[i], args.seed) for i in ok], full_data, model,
