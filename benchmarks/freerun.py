@@ -1,16 +1,21 @@
 """Free-running accuracy of DTCN training variants, over seeds: which training simulates best.
 
     python benchmarks/freerun.py [--study DIR] [--seeds 0 1 2] [--variants one-step dof ensemble]
+                                 [--simulate-dofs DOF ...] [--split validation|train]
+                                 [--tests NAME ...] [--bagged]
 
 In the study folder DIR (conf/ and data/denoised, data/truth; default: the current folder) it
 trains the six DTCNs per seed with the profile's settings and the untuned hyperparameters (one
 shared one-step phase per seed), applies each variant's simulation training (``dof``: each DOF
 fed back its own predictions; ``ensemble``: the six fed back together; ``*-long``: the same with
-100-step rollouts; ``one-step``: none; ``mirror``: one-step training on the tests plus their
-port/starboard mirror images), and prints the
-free-running R2 of the validation manoeuvres against the clean truth (and the denoised data) per
-variant: median over the seeds [min, max], with the runs the plant stopped counted. Overrides
-after ``--`` go to the composed config (e.g. ``-- train.epochs=10``).
+100-step rollouts; ``ensemble-250``: 250-step (10 s) rollouts for 6 epochs; ``one-step``: none;
+``mirror``: one-step training on the tests plus their port/starboard mirror images), and prints
+the free-running R2 of the validation manoeuvres against the clean truth (and the denoised data)
+per variant: median over the seeds [min, max], with the runs the plant stopped counted.
+``--simulate-dofs v r`` keeps the simulation training of those DOFs' models only (the others
+keep their one-step weights). ``--split train`` free-runs the training tests instead (how well
+the models simulate the very tests they were fitted to), ``--tests`` keeps only the named tests
+of the split. Overrides after ``--`` go to the composed config (e.g. ``-- train.epochs=10``).
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ WANT = {"hzz": ("u", "v", "r"), "turning": ("u", "v", "r"), "vzz": ("w", "q")}
 SIMULATION = {"dof": {"mode": "dof"}, "ensemble": {"mode": "ensemble"},
               "ensemble-long": {"mode": "ensemble", "horizon": 100, "horizon_start": 10,
                                 "stride": 40, "batch_size": 32},
+              "ensemble-250": {"mode": "ensemble", "horizon": 250, "horizon_start": 25,
+                               "stride": 50, "batch_size": 16, "epochs": 6},
               "dof-long": {"mode": "dof", "horizon": 100, "horizon_start": 10, "stride": 40,
                            "batch_size": 32}}
 
@@ -71,6 +78,12 @@ def main() -> None:
     ap.add_argument("--study", default=".")
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--variants", nargs="+", default=["one-step", "dof", "ensemble"])
+    ap.add_argument("--split", default="validation", choices=["validation", "train"],
+                    help="the tests to free-run (train: the tests the models were fitted to)")
+    ap.add_argument("--tests", nargs="+", default=None, help="only these tests of the split")
+    ap.add_argument("--simulate-dofs", nargs="+", default=None,
+                    help="keep the simulation training of these DOFs' models only; the others "
+                         "keep their one-step weights")
     ap.add_argument("--bagged", action="store_true",
                     help="also the average of each variant's seeds (model averaging)")
     ap.add_argument("overrides", nargs="*")
@@ -94,8 +107,15 @@ def main() -> None:
     model = from_section(ModelSettings, cfg.model, "model")
     train = from_section(TrainSettings, cfg.train, "train")
     torch.set_num_threads(train.num_threads)
-    manifest, tables = read_dataset(cfg.paths.denoised, split="validation")
-    truth = read_dataset(cfg.paths.truth, split="validation")[1]
+    manifest, tables = read_dataset(cfg.paths.denoised, split=args.split)
+    truth = read_dataset(cfg.paths.truth, split=args.split)[1]
+    if args.tests:
+        unknown = sorted(set(args.tests) - set(tables))
+        if unknown:
+            raise SystemExit(f"--tests: {unknown} are not {args.split} tests of "
+                             f"{cfg.paths.denoised} ({sorted(tables)})")
+        tables = {n: tables[n] for n in args.tests}
+        truth = {n: truth[n] for n in args.tests}
     rows: dict[str, list] = {v: [] for v in args.variants}
     datas = {False: prepare(cfg.paths.denoised, model, train)}
     if "mirror" in args.variants:
@@ -115,7 +135,11 @@ def main() -> None:
             start = time.perf_counter()
             if v in SIMULATION:
                 mode = replace(train.simulation, **SIMULATION[v])
+                before = [stack.net.member_state(i) for i in range(len(stack.specs))]
                 fit_simulation(stack, datas[mirror], mode, fs)
+                for i, spec in enumerate(stack.specs):
+                    if args.simulate_dofs and spec.dof not in args.simulate_dofs:
+                        stack.net.load_member_state(i, before[i])  # keeps its one-step weights
             models = [r.model for r in stack.finish()]
             kept.setdefault(v, []).append(models)
             res = free_running_r2(models, datas[mirror], truth, tables, manifest)
