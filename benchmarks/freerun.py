@@ -118,6 +118,9 @@ def main() -> None:
         truth = {n: truth[n] for n in args.tests}
     rows: dict[str, list] = {v: [] for v in args.variants}
     datas = {False: prepare(cfg.paths.denoised, model, train)}
+    unknown = sorted(set(args.simulate_dofs or ()) - set(datas[False].dofs))
+    if unknown:
+        raise SystemExit(f"--simulate-dofs: {unknown} are not modelled DOFs {datas[False].dofs}")
     if "mirror" in args.variants:
         datas[True] = prepare(cfg.paths.denoised, model, train, mirror=True)
     kept: dict[str, list] = {}
