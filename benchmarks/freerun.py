@@ -138,11 +138,12 @@ def main() -> None:
             start = time.perf_counter()
             if v in SIMULATION:
                 mode = replace(train.simulation, **SIMULATION[v])
-                before = [stack.net.member_state(i) for i in range(len(stack.specs))]
+                # the members that keep their one-step weights (--simulate-dofs)
+                before = {i: stack.net.member_state(i) for i, spec in enumerate(stack.specs)
+                          if args.simulate_dofs and spec.dof not in args.simulate_dofs}
                 fit_simulation(stack, datas[mirror], mode, fs)
-                for i, spec in enumerate(stack.specs):
-                    if args.simulate_dofs and spec.dof not in args.simulate_dofs:
-                        stack.net.load_member_state(i, before[i])  # keeps its one-step weights
+                for i, state in before.items():
+                    stack.net.load_member_state(i, state)
             models = [r.model for r in stack.finish()]
             kept.setdefault(v, []).append(models)
             res = free_running_r2(models, datas[mirror], truth, tables, manifest)

@@ -136,8 +136,9 @@ def main() -> None:
     # the other DOFs of the validation ensemble: the untuned models fully trained (as `auvid
     # train` trains them), so that the score measures the trial's DOF, not its partners
     full_data = prepare(cfg.paths.denoised, model, train)
+    final = FitSettings.from_train(train, args.seed, simulation=none)  # as `auvid train` fits
     partners = fit([ModelSpec(d, model.default_hparams(), args.seed) for d in data.dofs],
-                   full_data, model, FitSettings.from_train(train, args.seed, simulation=none))
+                   full_data, model, final)
     ref = {r.dof: (r.model, full_data.scaler) for r in partners}
     rng = np.random.default_rng(args.seed)
     dofs = args.dofs or data.dofs
@@ -158,21 +159,20 @@ def main() -> None:
             results += fit(specs, data, model, fs)
         ok = [i for i, r in enumerate(results) if not r.diverged]
         one = np.array([results[i].val_rmse for i in ok])
-        multi = multi_step_scores([results[i].model for i in ok], [d] * len(ok), data, h, s)
+        trials = [results[i].model for i in ok]
+        multi = multi_step_scores(trials, [d] * len(ok), data, h, s)
         # free_run: whole held-out training tests (tune.objective.holdout) or the tails
-        tail = multi_step_scores([results[i].model for i in ok], [d] * len(ok), data, None, s,
-                                 max_steps=cap)
-        val = np.array([validation_score(ref | {d: (results[i].model, data.scaler)}, d, data,
-                                         full_data.envelope, tables, truth, moves) for i in ok])
+        tail = multi_step_scores(trials, [d] * len(ok), data, None, s, max_steps=cap)
+        val = np.array([validation_score(ref | {d: (m, data.scaler)}, d, data,
+                                         full_data.envelope, tables, truth, moves) for m in trials])
         line = (f"{d:4s} {spearmanr(one, val).statistic:19.2f} "
                 f"{spearmanr(multi, val).statistic:21.2f} {spearmanr(tail, val).statistic:19.2f}")
         capped = {c: tail if c == cap else multi_step_scores(
-            [results[i].model for i in ok], [d] * len(ok), data, None, s, max_steps=c)
+            trials, [d] * len(ok), data, None, s, max_steps=c)
             for c in args.caps}  # a cap equal to the objective's own is its score already
         for c, sc in capped.items():
             line += f"  rho(free_run {c}, val) {spearmanr(sc, val).statistic:.2f}"
-        full = fit([ModelSpec(d, cfgs[i], args.seed) for i in ok], full_data, model,
-                   FitSettings.from_train(train, args.seed, simulation=none)) \
+        full = fit([ModelSpec(d, cfgs[i], args.seed) for i in ok], full_data, model, final) \
             if args.full or args.full_val else None
         if args.full_val:
             fval = np.array([validation_score(ref | {d: (r.model, full_data.scaler)}, d, data,

@@ -47,13 +47,13 @@ def main() -> None:
     cfg = compose(args.overrides)
     split = args.split or ("train" if args.increments else "validation")
     _, truth = read_dataset(cfg.paths.truth, split=split)
+    dofs = [d for d in ("u", "v", "w", "p", "q", "r") if all(d in t for t in truth.values())]
     if args.increments:
-        increments(truth, read_dataset(cfg.paths.denoised, split=split)[1],
+        increments(truth, read_dataset(cfg.paths.denoised, split=split)[1], dofs,
                    int(cfg.model.target_smoothing))
         return
     records = {"raw": read_dataset(cfg.paths.raw, split=split)[1],
                "denoised": read_dataset(cfg.paths.denoised, split=split)[1]}
-    dofs = [d for d in ("u", "v", "w", "p", "q", "r") if all(d in t for t in truth.values())]
     moves = moving_dofs(truth, dofs)
     print(f"{'test':14s} {'dof':4s} {'R2 raw':>8s} {'R2 denoised':>12s} {'offset':>10s} "
           f"{'truth std':>10s}")
@@ -67,27 +67,23 @@ def main() -> None:
                   f"{np.mean(den - y):+10.4f} {y.std():10.4f}")
 
 
-def increments(truth: dict, denoised: dict, smoothing: int) -> None:
+def increments(truth: dict, denoised: dict, dofs: list[str], smoothing: int) -> None:
     """Print the increment target's error against the truth's spread: its noise (against the
     truth's target of the same smoothing) and its whole error (against the truth's plain one-step
     increment, which adds the smoothing's bias on fast motions)."""
     from auvid.models.features import windows_of_test
 
-    dofs = [d for d in ("u", "v", "w", "p", "q", "r") if all(d in t for t in truth.values())]
-    noise, whole, plain = [], [], []
-    for test, frame in truth.items():
+    def target(frame, test: str, h: int) -> np.ndarray:
         # window 1: every row's target; the inputs do not matter here
-        def target(f, h, test=test):
-            return windows_of_test(f, dofs, dofs, 1, test, smoothing=h).increment
+        return windows_of_test(frame, dofs, dofs, 1, test, smoothing=h).increment
 
-        d = target(denoised[test], smoothing)
-        noise.append(d - target(frame, smoothing))
-        plain.append(target(frame, 1))
-        whole.append(d - plain[-1])
-    n, w, p = (np.concatenate(a) for a in (noise, whole, plain))
-    rms_n, rms_w, std = np.sqrt(np.mean(n ** 2, 0)), np.sqrt(np.mean(w ** 2, 0)), p.std(0)
+    den = np.concatenate([target(denoised[t], t, smoothing) for t in truth])
+    same = np.concatenate([target(f, t, smoothing) for t, f in truth.items()])
+    plain = np.concatenate([target(f, t, 1) for t, f in truth.items()])
+    rms_n = np.sqrt(np.mean((den - same) ** 2, 0))
+    rms_w, std = np.sqrt(np.mean((den - plain) ** 2, 0)), plain.std(0)
     print(f"increment target (smoothing {smoothing}) of the denoised record over {len(truth)} "
-          f"tests, {len(n)} rows, against the truth's one-step increment (std)")
+          f"tests, {len(den)} rows, against the truth's one-step increment (std)")
     print(f"{'dof':4s} {'truth std':>10s} {'noise rms':>10s} {'error rms':>10s} {'error/std':>10s}")
     for j, d in enumerate(dofs):
         print(f"{d:4s} {std[j]:10.2e} {rms_n[j]:10.2e} {rms_w[j]:10.2e} {rms_w[j] / std[j]:10.2f}")
