@@ -392,6 +392,10 @@ train:
   early_stopping_fraction: 0.15
   envelope_margin: 0.5
   num_threads: 2
+  select:
+    kind: one_step
+    horizon: 100
+    stride: 10
   simulation:
     mode: none
     epochs: 4

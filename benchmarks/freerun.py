@@ -9,7 +9,10 @@ trains the six DTCNs per seed with the profile's settings and the untuned hyperp
 shared one-step phase per seed), applies each variant's simulation training (``dof``: each DOF
 fed back its own predictions; ``ensemble``: the six fed back together; ``*-long``: the same with
 100-step rollouts; ``ensemble-250``: 250-step (10 s) rollouts for 6 epochs; ``one-step``: none;
-``mirror``: one-step training on the tests plus their port/starboard mirror images), and prints
+``mirror``: one-step training on the tests plus their port/starboard mirror images;
+``select-rollout``: one-step training of its own, each model keeping the epoch whose 100-step
+early-stopping rollouts (``train.select``) are best, ``select-rollout-25`` the same with 25
+steps), and prints
 the free-running R2 of the validation manoeuvres against the clean truth (and the denoised data)
 per variant: median over the seeds [min, max], with the runs the plant stopped counted.
 ``--simulate-dofs v r`` keeps the simulation training of those DOFs' models only (the others
@@ -37,6 +40,10 @@ SIMULATION = {"dof": {"mode": "dof"}, "ensemble": {"mode": "ensemble"},
                                "stride": 50, "batch_size": 16, "epochs": 6},
               "dof-long": {"mode": "dof", "horizon": 100, "horizon_start": 10, "stride": 40,
                            "batch_size": 32}}
+# epoch-selection variants: overrides of train.select (one-step training, the kept epoch chosen by
+# the early-stopping rollouts of each DOF's model)
+SELECT = {"select-rollout": {"kind": "rollout"},
+          "select-rollout-25": {"kind": "rollout", "horizon": 25}}
 
 
 class Bagged:
@@ -128,14 +135,21 @@ def main() -> None:
         fs = FitSettings.from_train(train, seed)
         base = {}
         for mirror, data in datas.items():
+            if all(v in SELECT for v in args.variants):
+                break
             start = time.perf_counter()
             specs = [ModelSpec(d, model.default_hparams(), seed) for d in data.dofs]
             base[mirror] = (fit_one_step(specs, data, model, fs), time.perf_counter() - start)
         for v in args.variants:
             mirror = v == "mirror"
-            stack, wall = base[mirror]
-            stack = copy.deepcopy(stack)
             start = time.perf_counter()
+            if v in SELECT:
+                specs = [ModelSpec(d, model.default_hparams(), seed) for d in datas[False].dofs]
+                stack, wall = fit_one_step(specs, datas[False], model, replace(
+                    fs, select=replace(train.select, **SELECT[v]))), 0.0
+            else:
+                stack, wall = base[mirror]
+                stack = copy.deepcopy(stack)
             if v in SIMULATION:
                 mode = replace(train.simulation, **SIMULATION[v])
                 # the members that keep their one-step weights (--simulate-dofs)

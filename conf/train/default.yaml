@@ -13,6 +13,15 @@ batch_size: 128
 early_stopping_fraction: 0.15   # last 15 % of every training test
 envelope_margin: 0.5      # the plant refuses states beyond data range +- 50 % of the range
 num_threads: 2            # torch threads of the stacked training
+# Which epoch's weights each DTCN keeps (beyond the paper): one_step = the lowest one-step
+# early-stopping loss (the paper's early stopping); rollout = the lowest error of `horizon`-step
+# rollouts of the DOF's model fed back its own predictions over the early-stopping tails (one
+# segment every `stride` samples). Training is one-step either way; a run of one epoch has nothing
+# to choose and validates one step.
+select:
+  kind: one_step
+  horizon: 100
+  stride: 10
 # Training for simulation (beyond the paper; src/auvid/models/rollout.py): after the one-step
 # epochs, multiple shooting on short rollouts from data-initialised windows, the horizon growing
 # from horizon_start to horizon over the epochs. mode: none (the paper's one-step training),

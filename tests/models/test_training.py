@@ -153,6 +153,41 @@ def test_simulation_phase_keeps_a_members_weights_only_where_its_multi_step_loss
     assert p.simulation_mode == "none" and p.simulation_history == []
 
 
+def test_rollout_selection_keeps_the_epoch_whose_early_stopping_rollouts_are_best(tiny):
+    from auvid.models.dtcn import StackedDTCN
+    from auvid.models.lightning import RolloutLoss
+    from auvid.models.rollout import RolloutPlan
+
+    data, model, fs = tiny
+    model = replace(model, dropout=0.0)
+    select = replace(fs.select, kind="rollout", horizon=8, stride=10)
+    specs = [ModelSpec("u", HP, 0), ModelSpec("r", HP | {"lr": 2e-2}, 0)]
+    settings = replace(fs, epochs=4, patience=4, select=select)
+    res = fit(specs, data, model, settings)
+    plain = fit(specs, data, model, replace(settings, select=fs.select))
+    _, seg_es = data.segments(8, 10)
+    for r, p in zip(res, plain, strict=True):
+        assert r.selection == "rollout" and p.selection == "one_step"
+        assert len(r.history) == 4 and r.best_epoch == int(np.argmin(r.history))
+        # the history is the early-stopping rollout loss; the kept weights are that epoch's
+        net = StackedDTCN([r.model])
+        plan = RolloutPlan.build("dof", [r.dof], data.inputs, data.dofs, data.scaler, data.target,
+                                 data.dt, None)
+        with torch.no_grad():
+            got = RolloutLoss(plan, data.window, 8)(net, (torch.as_tensor(seg_es),), 0, False)
+        assert float(got[0]) == pytest.approx(min(r.history), rel=1e-4)
+        # the same one-step training: the two selections differ only in which epoch they keep
+        assert r.history != p.history
+        assert (r.best_epoch == p.best_epoch) == same_weights(r, p)
+    # val_rmse stays the one-step early-stopping RMSE of the kept weights
+    got = one_step_rmse([r.model for r in res], ["u", "r"], data)
+    assert got["u"] == pytest.approx(res[0].val_rmse, rel=1e-4)
+    assert got["r"] == pytest.approx(res[1].val_rmse, rel=1e-4)
+    # one epoch has nothing to choose: one-step validation
+    one = fit(specs[:1], data, model, replace(settings, epochs=1))
+    assert one[0].selection == "one_step"
+
+
 def test_ensemble_simulation_needs_whole_ensembles_in_dof_order(tiny):
     data, model, fs = tiny
     sim = replace(fs.simulation, mode="ensemble", epochs=1, horizon=5, horizon_start=5,

@@ -490,7 +490,6 @@ class StackedDTCN(nn.Module):
     def __init__(self, models: list[DTCN]):
         super().__init__()
         self.M, self.cfg = len(models), models[0].cfg
-        self.filters = self.cfg.filters
         with torch.no_grad():
             W = {k: v.detach().clone() for k, v in stack_weights(models).items()}
         self._names = list(W)

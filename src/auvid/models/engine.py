@@ -39,7 +39,7 @@ class NumpyDTCN:
     def __init__(self, weights: dict, cfg):
         W = {k: v.detach().cpu().numpy().astype(np.float32) for k, v in weights.items()}
         self.M = M = int(W["q_scale"].shape[0])
-        self.filters, self.k = cfg.filters, cfg.kernel_size
+        self.k = cfg.kernel_size
         G = 2 * M
         self.blocks = []  # per block: ([(grouped (w, b), shared (w, b), dilation) per layer], skip)
         for b in range(cfg.blocks):

@@ -93,19 +93,19 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
         out.data[suffix or "plain"] = data
         for seed in train.seeds:
             for method in group:  # one stack per ensemble (see the module docstring)
+                name = method + suffix
                 specs = [ModelSpec(d, model.default_hparams() if method == "dtcn" else
                                    tuned.get(int(seed), {}).get(d, model.default_hparams()),
                                    int(seed)) for d in data.dofs]
                 results = fit(specs, data, model, FitSettings.from_train(train, int(seed)))
-                bad = [f"{method + suffix}/{r.dof}" for r in results if r.diverged]
+                bad = [f"{name}/{r.dof}" for r in results if r.diverged]
                 if bad:
                     from auvid.models.lightning import TrainingDiverged
 
                     raise TrainingDiverged(f"seed {seed}: training diverged (NaN/inf loss) for {bad}")
-                out.results[(method + suffix, int(seed))] = results
+                out.results[(name, int(seed))] = results
                 for r in results:
-                    store.save_dtcn(staging / (method + suffix) / f"s{seed}" / r.dof, r, data,
-                                    method + suffix, data_hash)
+                    store.save_dtcn(staging / name / f"s{seed}" / r.dof, r, data, name, data_hash)
         for base in group:
             out.methods[base + suffix] = {
                 "kind": "dtcn", "seeds": [int(s) for s in train.seeds], "data": suffix or "plain",

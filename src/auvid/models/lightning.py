@@ -89,13 +89,16 @@ class RolloutLoss:
 
 class StackModule(pl.LightningModule):
     """M DTCNs trained together; logs ``train_loss`` and ``val_loss`` (means over the models) and
-    keeps the per-model early-stopping losses of the last validation in ``val_losses``."""
+    keeps the per-model early-stopping losses of the last validation in ``val_losses``. The
+    early-stopping loss is ``val_loss`` when given (e.g. rollouts that choose the epoch a one-step
+    training keeps), else the training ``loss``."""
 
     def __init__(self, models: list[DTCN] | DTCNBatch, lrs: list[float],
-                 weight_decays: list[float], loss):
+                 weight_decays: list[float], loss, val_loss=None):
         super().__init__()
         self.net = models if isinstance(models, DTCNBatch) else DTCNBatch(models)
         self.lrs, self.weight_decays, self.loss = list(lrs), list(weight_decays), loss
+        self.val_loss = loss if val_loss is None else val_loss  # the early-stopping loss
         self.val_losses: np.ndarray | None = None
         self.diverged = np.zeros(len(self.net), bool)  # models whose training loss went NaN/inf
         self._val_sum: torch.Tensor | None = None
@@ -121,7 +124,7 @@ class StackModule(pl.LightningModule):
         self._val_sum, self._val_n = None, 0
 
     def validation_step(self, batch, batch_idx):
-        per = self.loss(self.net, batch, self.current_epoch, False).detach()
+        per = self.val_loss(self.net, batch, self.current_epoch, False).detach()
         n = len(batch[0])
         self._val_sum = per * n if self._val_sum is None else self._val_sum + per * n
         self._val_n += n

@@ -18,6 +18,7 @@ from auvid.settings import SettingsError
 HPARAMS = ("lr", "weight_decay", "neurons", "keys")
 TARGETS = ("increment", "next")
 SIMULATION_MODES = ("none", "dof", "ensemble")
+SELECTION_KINDS = ("one_step", "rollout")
 
 
 class SettingsValueError(SettingsError):
@@ -110,6 +111,27 @@ class SimulationTraining:
 
 
 @dataclass(frozen=True)
+class Selection:
+    """Which epoch's weights each model keeps (``train.select``). ``one_step``: the lowest one-step
+    early-stopping loss (the paper's early stopping); ``rollout``: the lowest error of
+    ``horizon``-step rollouts of the DOF's model fed back its own predictions (the other inputs
+    from the data) over the early-stopping tails, one segment every ``stride`` samples. The
+    training loss is the one-step loss either way."""
+
+    kind: Literal["one_step", "rollout"]
+    horizon: int
+    stride: int
+
+    def check(self) -> None:
+        if self.kind not in SELECTION_KINDS:
+            raise SettingsValueError(f"train.select.kind={self.kind!r}: choose from "
+                                     f"{list(SELECTION_KINDS)}")
+        if self.horizon < 1 or self.stride < 1:
+            raise SettingsValueError(f"train.select: horizon and stride must be >= 1, got "
+                                     f"horizon={self.horizon}, stride={self.stride}")
+
+
+@dataclass(frozen=True)
 class SVRSettings:
     max_samples: int
     C: float
@@ -148,6 +170,7 @@ class TrainSettings:
     early_stopping_fraction: float
     envelope_margin: float
     num_threads: int
+    select: Selection
     simulation: SimulationTraining
     mirror: tuple[Literal["dtcn", "dbo-dtcn"], ...]  # methods also trained on mirror images
     baselines: tuple[str, ...]

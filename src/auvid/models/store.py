@@ -17,7 +17,7 @@ def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
     info = {"method": method, "dof": result.dof, "seed": result.spec.seed,
             "config": result.model.cfg.to_dict(), "hparams": result.hparams,
             "val_rmse": result.val_rmse, "epochs": result.epochs, "best_epoch": result.best_epoch,
-            "history_val_loss": result.history, "wall_s": result.wall_s, "inputs": data.inputs,
+            "selection": result.selection, "history_val_loss": result.history, "wall_s": result.wall_s, "inputs": data.inputs,
             "window": data.window, "target": data.target, "data_hash": data_hash,
             "simulation": {"mode": result.simulation_mode, "epochs": result.simulation_epochs,
                            "kept": result.simulation_kept,

@@ -31,7 +31,13 @@ from auvid.models.features import (
     split_training_tests,
     target_of,
 )
-from auvid.models.settings import ModelSettings, SimulationTraining, TrainSettings, check_hparams
+from auvid.models.settings import (
+    ModelSettings,
+    Selection,
+    SimulationTraining,
+    TrainSettings,
+    check_hparams,
+)
 
 # Sign of each column under a port/starboard mirror (x-z plane of the body): the lateral and
 # heading-plane quantities change sign, the vertical-plane ones do not.
@@ -207,13 +213,14 @@ class ModelSpec:
 
 @dataclass(frozen=True)
 class FitSettings:
-    """How ``fit`` trains: epochs, early stopping, batches, the data-order seed, the simulation
-    phase, torch threads."""
+    """How ``fit`` trains: epochs, early stopping and the epoch each model keeps, batches, the
+    data-order seed, the simulation phase, torch threads."""
 
     epochs: int
     patience: int
     batch_size: int
     seed: int
+    select: Selection
     simulation: SimulationTraining
     num_threads: int
 
@@ -222,7 +229,7 @@ class FitSettings:
                    simulation: SimulationTraining | None = None) -> FitSettings:
         return cls(epochs=int(epochs if epochs is not None else train.epochs),
                    patience=train.patience, batch_size=train.batch_size, seed=int(seed),
-                   simulation=simulation if simulation is not None else train.simulation,
+                   select=train.select, simulation=simulation if simulation is not None else train.simulation,
                    num_threads=train.num_threads)
 
 
@@ -233,13 +240,14 @@ class FitResult:
     val_rmse: float  # one-step early-stopping RMSE of the target, physical units
     epochs: int
     best_epoch: int
-    history: list[float]  # one-step early-stopping loss (scaled MSE) per epoch
+    history: list[float]  # the selection's early-stopping loss (scaled MSE) per epoch
     wall_s: float  # this model's share of the stacked training's wall time
     windows_per_s: float  # model-windows per second of the whole stack
     simulation_mode: str = "none"
     simulation_epochs: int = 0
     simulation_history: list[float] = field(default_factory=list)
     simulation_kept: bool = False  # False: the simulation phase did not beat the one-step weights
+    selection: str = "one_step"  # what chose the kept epoch (``FitSettings.select.kind``)
     diverged: bool = False  # the training loss went NaN/inf (the weights are not usable)
 
     @property
@@ -303,7 +311,7 @@ def fit(specs: list[ModelSpec], data: TrainingData, model: ModelSettings,
 def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSettings,
                  settings: FitSettings) -> Stack:
     """The paper's training: Adam on the one-step error of the scaled targets, each model's best
-    early-stopping epoch kept."""
+    early-stopping epoch kept (best by ``settings.select``)."""
     import torch
 
     from auvid.models.dtcn import DTCN
@@ -317,22 +325,53 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
         torch.manual_seed(int(spec.seed))  # the initial weights, whatever else is stacked
         models.append(DTCN(model_config(model, len(data.inputs), hp)))
     torch.manual_seed(settings.seed)  # dropout masks
+    select = settings.select.kind if settings.epochs > 1 else "one_step"
+    if select == "rollout":
+        val_loss, es = _rollout_selection([s.dof for s in specs], data, settings.select)
+    else:
+        val_loss, es = None, (data.x_es, data.y_es[:, cols])
     module = StackModule(models, [h["lr"] for h in hps], [h["weight_decay"] for h in hps],
-                         OneStepLoss())
-    dm = StackDataModule((data.x_fit, data.y_fit[:, cols]), (data.x_es, data.y_es[:, cols]),
-                         settings.batch_size, settings.seed)
+                         OneStepLoss(), val_loss)
+    dm = StackDataModule((data.x_fit, data.y_fit[:, cols]), es, settings.batch_size,
+                         settings.seed, es_batch_size=1024 if val_loss is None else 256)
     keep = KeepBest(len(specs), settings.patience)
     wall, epochs = _run(module, dm, settings.epochs, keep)
     keep.restore(module.net)
     windows = len(data.x_fit) * max(epochs, 1) * len(specs)
     y_std = np.array([data.scaler.y_std[c] for c in cols])
-    val_rmse = np.sqrt(keep.best) * y_std
+    val_rmse = np.sqrt(keep.best) * y_std if val_loss is None else \
+        _one_step_es_rmse(module.net, [s.dof for s in specs], data)
     results = [FitResult(spec=s, model=None, val_rmse=float(val_rmse[i]), epochs=epochs,
                          best_epoch=int(keep.best_epoch[i]),
                          history=[float(h[i]) for h in keep.history], wall_s=wall / len(specs),
-                         windows_per_s=windows / max(wall, 1e-9))
+                         windows_per_s=windows / max(wall, 1e-9), selection=select)
                for i, s in enumerate(specs)]
     return Stack(list(specs), hps, module.net, results, module.diverged.copy())
+
+
+def _rollout_selection(dofs: list[str], data: TrainingData, select: Selection):
+    """The early-stopping loss of ``select.kind`` rollout and its segments: each DOF's model fed
+    back its own predictions over ``select.horizon`` steps of the early-stopping tails."""
+    from auvid.models.lightning import RolloutLoss
+    from auvid.models.rollout import RolloutPlan
+
+    plan = RolloutPlan.build("dof", dofs, data.inputs, data.dofs, data.scaler, data.target,
+                             data.dt, None)
+    _, seg_es = data.segments(select.horizon, select.stride)
+    return RolloutLoss(plan, data.window, select.horizon), (seg_es,)
+
+
+def _one_step_es_rmse(net, dofs: list[str], data: TrainingData) -> np.ndarray:
+    """One-step early-stopping RMSE (physical units) of a stacked network's members, in ``dofs``
+    order."""
+    import torch
+
+    with torch.no_grad():
+        net.eval()
+        x, cols = torch.as_tensor(data.x_es), [data.dof_index(d) for d in dofs]
+        out = torch.cat([net(x[i:i + 1024]) for i in range(0, len(x), 1024)]).numpy()
+    err = np.sqrt(np.mean((out - data.y_es[:, cols]) ** 2, axis=0))
+    return err * data.scaler.y_std[cols]
 
 
 def _ensemble_groups(specs: list[ModelSpec], data: TrainingData) -> list[int]:
@@ -389,13 +428,8 @@ def fit_simulation(stack: Stack, data: TrainingData, sim: SimulationTraining,
             net.load_member_state(i, before[i])
         r.wall_s += wall / len(specs)
     # the one-step early-stopping RMSE of the weights finally kept
-    with torch.no_grad():
-        net.eval()
-        x, cols = torch.as_tensor(data.x_es), [data.dof_index(d) for d in dofs]
-        out = torch.cat([net(x[i:i + 1024]) for i in range(0, len(x), 1024)]).numpy()
-    err = np.sqrt(np.mean((out - data.y_es[:, cols]) ** 2, axis=0))
-    for i, r in enumerate(results):
-        r.val_rmse = float(err[i] * data.scaler.y_std[cols[i]])
+    for r, e in zip(results, _one_step_es_rmse(net, dofs, data), strict=True):
+        r.val_rmse = float(e)
 
 
 def _run(module, dm, epochs: int, keep) -> tuple[float, int]:
