@@ -229,7 +229,8 @@ class FitSettings:
                    simulation: SimulationTraining | None = None) -> FitSettings:
         return cls(epochs=int(epochs if epochs is not None else train.epochs),
                    patience=train.patience, batch_size=train.batch_size, seed=int(seed),
-                   select=train.select, simulation=simulation if simulation is not None else train.simulation,
+                   select=train.select,
+                   simulation=simulation if simulation is not None else train.simulation,
                    num_threads=train.num_threads)
 
 
@@ -350,8 +351,9 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
 
 
 def _rollout_selection(dofs: list[str], data: TrainingData, select: Selection):
-    """The early-stopping loss of ``select.kind`` rollout and its segments: each DOF's model fed
-    back its own predictions over ``select.horizon`` steps of the early-stopping tails."""
+    """The early-stopping loss that chooses the kept epoch under ``kind: rollout``, and its
+    batches: each DOF's model fed back its own predictions over ``select.horizon`` steps of the
+    early-stopping tails."""
     from auvid.models.lightning import RolloutLoss
     from auvid.models.rollout import RolloutPlan
 
@@ -362,8 +364,8 @@ def _rollout_selection(dofs: list[str], data: TrainingData, select: Selection):
 
 
 def _one_step_es_rmse(net, dofs: list[str], data: TrainingData) -> np.ndarray:
-    """One-step early-stopping RMSE (physical units) of a stacked network's members, in ``dofs``
-    order."""
+    """One-step early-stopping RMSE (physical units) of the members of a stacked network
+    (``DTCNBatch`` or ``StackedDTCN``), in ``dofs`` order."""
     import torch
 
     with torch.no_grad():
@@ -454,17 +456,10 @@ def _run(module, dm, epochs: int, keep) -> tuple[float, int]:
 
 def one_step_rmse(models: list, dofs: list[str], data: TrainingData) -> dict[str, float]:
     """One-step early-stopping RMSE of the target per DOF (physical units)."""
-    import torch
-
     from auvid.models.dtcn import StackedDTCN
 
-    net = StackedDTCN(models).eval()
-    cols = [data.dof_index(d) for d in dofs]
-    with torch.no_grad():
-        x = torch.as_tensor(data.x_es)
-        out = torch.cat([net(x[i:i + 1024]) for i in range(0, len(x), 1024)]).numpy()
-    err = np.sqrt(np.mean((out - data.y_es[:, cols]) ** 2, axis=0))
-    return {d: float(err[i] * data.scaler.y_std[cols[i]]) for i, d in enumerate(dofs)}
+    err = _one_step_es_rmse(StackedDTCN(models), dofs, data)
+    return {d: float(e) for d, e in zip(dofs, err, strict=True)}
 
 
 __all__ = ["NU", "TrainingData", "ModelSpec", "FitSettings", "FitResult", "Stack", "prepare", "fit",
