@@ -38,6 +38,19 @@ def test_horizon_curriculum_and_settings_checks():
     SimulationTraining(**{**sim.__dict__, "mode": "none", "horizon": 0}).check()  # unused: fine
 
 
+def test_selection_settings_are_checked_through_the_composed_config():
+    from synthetic import tiny_cfg
+
+    from auvid.config import ConfigError
+
+    assert tiny_cfg(["train.select.kind=rollout"]).train.select.kind == "rollout"
+    for override, match in (("kind=best", r"train\.select.*best"),
+                            ("horizon=0", "horizon and stride must be >= 1"),
+                            ("stride=-1", "horizon and stride must be >= 1")):
+        with pytest.raises(ConfigError, match=match):
+            tiny_cfg([f"train.select.{override}"])
+
+
 def test_rollout_loss_trains_on_the_curriculum_and_validates_on_the_full_horizon():
     from auvid.models.features import Scaler
     from auvid.models.rollout import RolloutPlan
