@@ -161,14 +161,14 @@ def test_rollout_selection_keeps_the_epoch_whose_early_stopping_rollouts_are_bes
     data, model, fs = tiny
     model = replace(model, dropout=0.0)
     select = replace(fs.select, kind="rollout", horizon=8, stride=10)
-    specs = [ModelSpec("u", HP, 0), ModelSpec("r", HP | {"lr": 2e-2}, 0)]
-    settings = replace(fs, epochs=4, patience=4, select=select)
+    specs = [ModelSpec("u", HP | {"lr": 2e-2}, 0), ModelSpec("r", HP | {"lr": 2e-2}, 0)]
+    settings = replace(fs, epochs=5, patience=5, select=select)
     res = fit(specs, data, model, settings)
     plain = fit(specs, data, model, replace(settings, select=fs.select))
     _, seg_es = data.segments(8, 10)
     for r, p in zip(res, plain, strict=True):
         assert r.selection == "rollout" and p.selection == "one_step"
-        assert len(r.history) == 4 and r.best_epoch == int(np.argmin(r.history))
+        assert len(r.history) == 5 and r.best_epoch == int(np.argmin(r.history))
         # the history is the early-stopping rollout loss; the kept weights are that epoch's
         net = StackedDTCN([r.model])
         plan = RolloutPlan.build("dof", [r.dof], data.inputs, data.dofs, data.scaler, data.target,
@@ -179,6 +179,8 @@ def test_rollout_selection_keeps_the_epoch_whose_early_stopping_rollouts_are_bes
         # the same one-step training: the two selections differ only in which epoch they keep
         assert r.history != p.history
         assert (r.best_epoch == p.best_epoch) == same_weights(r, p)
+    # here u's rollouts prefer another epoch than its one-step loss does, r's the same one
+    assert res[0].best_epoch != plain[0].best_epoch and res[1].best_epoch == plain[1].best_epoch
     # val_rmse stays the one-step early-stopping RMSE of the kept weights
     got = one_step_rmse([r.model for r in res], ["u", "r"], data)
     assert got["u"] == pytest.approx(res[0].val_rmse, rel=1e-4)
