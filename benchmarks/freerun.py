@@ -131,21 +131,21 @@ def main() -> None:
     if "mirror" in args.variants:
         datas[True] = prepare(cfg.paths.denoised, model, train, mirror=True)
     kept: dict[str, list] = {}
+    shared = any(v not in SELECT for v in args.variants)  # a SELECT variant trains its own
     for seed in args.seeds:
         fs = FitSettings.from_train(train, seed)
+        untuned = {m: [ModelSpec(d, model.default_hparams(), seed) for d in data.dofs]
+                   for m, data in datas.items()}
         base = {}
-        for mirror, data in datas.items():
-            if all(v in SELECT for v in args.variants):
-                break
+        for mirror, data in datas.items() if shared else ():
             start = time.perf_counter()
-            specs = [ModelSpec(d, model.default_hparams(), seed) for d in data.dofs]
-            base[mirror] = (fit_one_step(specs, data, model, fs), time.perf_counter() - start)
+            base[mirror] = (fit_one_step(untuned[mirror], data, model, fs),
+                            time.perf_counter() - start)
         for v in args.variants:
             mirror = v == "mirror"
             start = time.perf_counter()
             if v in SELECT:
-                specs = [ModelSpec(d, model.default_hparams(), seed) for d in datas[False].dofs]
-                stack, wall = fit_one_step(specs, datas[False], model, replace(
+                stack, wall = fit_one_step(untuned[False], datas[False], model, replace(
                     fs, select=replace(train.select, **SELECT[v]))), 0.0
             else:
                 stack, wall = base[mirror]

@@ -18,7 +18,6 @@ from auvid.settings import SettingsError
 HPARAMS = ("lr", "weight_decay", "neurons", "keys")
 TARGETS = ("increment", "next")
 SIMULATION_MODES = ("none", "dof", "ensemble")
-SELECTION_KINDS = ("one_step", "rollout")
 
 
 class SettingsValueError(SettingsError):
@@ -122,10 +121,7 @@ class Selection:
     horizon: int
     stride: int
 
-    def check(self) -> None:
-        if self.kind not in SELECTION_KINDS:
-            raise SettingsValueError(f"train.select.kind={self.kind!r}: choose from "
-                                     f"{list(SELECTION_KINDS)}")
+    def check(self) -> None:  # kind: checked against the Literal when the config is read
         if self.horizon < 1 or self.stride < 1:
             raise SettingsValueError(f"train.select: horizon and stride must be >= 1, got "
                                      f"horizon={self.horizon}, stride={self.stride}")

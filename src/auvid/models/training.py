@@ -319,7 +319,8 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
     from auvid.models.lightning import KeepBest, OneStepLoss, StackDataModule, StackModule
 
     hps = [check_hparams(s.hparams, f"DOF {s.dof}") for s in specs]
-    cols = [data.dof_index(s.dof) for s in specs]
+    dofs = [s.dof for s in specs]
+    cols = [data.dof_index(d) for d in dofs]
     torch.set_num_threads(settings.num_threads)
     models = []
     for spec, hp in zip(specs, hps, strict=True):
@@ -328,7 +329,7 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
     torch.manual_seed(settings.seed)  # dropout masks
     select = settings.select.kind if settings.epochs > 1 else "one_step"
     if select == "rollout":
-        val_loss, es = _rollout_selection([s.dof for s in specs], data, settings.select)
+        val_loss, es = _rollout_selection(dofs, data, settings.select)
     else:
         val_loss, es = None, (data.x_es, data.y_es[:, cols])
     module = StackModule(models, [h["lr"] for h in hps], [h["weight_decay"] for h in hps],
@@ -341,7 +342,7 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
     windows = len(data.x_fit) * max(epochs, 1) * len(specs)
     y_std = np.array([data.scaler.y_std[c] for c in cols])
     val_rmse = np.sqrt(keep.best) * y_std if val_loss is None else \
-        _one_step_es_rmse(module.net, [s.dof for s in specs], data)
+        _one_step_es_rmse(module.net, dofs, data)
     results = [FitResult(spec=s, model=None, val_rmse=float(val_rmse[i]), epochs=epochs,
                          best_epoch=int(keep.best_epoch[i]),
                          history=[float(h[i]) for h in keep.history], wall_s=wall / len(specs),
