@@ -187,6 +187,7 @@ stages:
       - ${paths.denoised}
       - ${paths.tuned}
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
@@ -231,6 +232,7 @@ stages:
       - ${paths.models}
       - ${paths.denoised}
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
@@ -283,10 +285,10 @@ stages:
     cmd: auvid plan --params params.yaml
     deps:
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/planning/__init__.py
-      - src/auvid/planning/_jit.py
       - src/auvid/planning/bathymetry.py
       - src/auvid/planning/enc.py
       - src/auvid/planning/figures.py
@@ -324,6 +326,7 @@ stages:
       - ${paths.route}
       - ${paths.models}
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/control/__init__.py

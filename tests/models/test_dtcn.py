@@ -103,6 +103,24 @@ def test_numpy_engine_equals_the_models_one_by_one(settings, sizes, batch):
     np.testing.assert_allclose(engine(shared.numpy()[:1]), got[:1], atol=1e-6)
 
 
+def test_engine_runs_each_gru_over_its_own_units_and_its_gates_stay_within_float32():
+    from auvid.models.dtcn import stack_weights
+    from auvid.models.engine import NumpyDTCN, _sigmoid, _tanh
+
+    torch.manual_seed(4)
+    sizes = [(5, 2), (12, 3), (9, 4)]
+    models = [DTCN(DTCNConfig(10, 10, filters=8, neurons=n, keys=k)).eval() for n, k in sizes]
+    engine = NumpyDTCN(stack_weights(models), models[0].cfg)
+    assert engine.hp == 12
+    assert engine.sizes.tolist() == [5, 12, 9] * 2  # forward GRUs, then the reverse ones
+    x = np.linspace(-12, 12, 4801, dtype=np.float32)
+    tanh = np.array([_tanh(v) for v in x])
+    sigmoid = np.array([_sigmoid(v) for v in x])
+    assert np.abs(tanh - np.tanh(x.astype(np.float64))).max() < 5e-7
+    assert np.abs(sigmoid - 1 / (1 + np.exp(-x.astype(np.float64)))).max() < 5e-7
+    assert tanh[0] == -1 and tanh[-1] == 1  # saturated beyond |x| = 9
+
+
 def test_predictor_uses_the_engine_for_small_batches_and_the_module_for_large_ones():
     from auvid.models.baselines import DTCNPredictor
     from auvid.models.features import Scaler

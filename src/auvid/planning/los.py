@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvid.planning._jit import njit
+from auvid._jit import njit
 
 
 @njit(cache=True)

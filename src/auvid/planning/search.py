@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auvid.planning._jit import njit
+from auvid._jit import njit
 from auvid.planning.los import line_of_sight
 
 PLANNERS = {"astar": 0, "theta": 1, "lazy_theta": 2}

@@ -1,7 +1,8 @@
 """numba's ``njit`` when numba is installed, else a no-op decorator (same code, pure Python, slower).
 
-The planners are written once as plain loops over flat numpy arrays; numba compiles them to machine
-code (``cache=True``: compiled once per machine, then loaded from ``__pycache__``).
+The planners and the free-running engine's recurrence are written once as plain loops over numpy
+arrays; numba compiles them to machine code (``cache=True``: compiled once per machine, then loaded
+from ``__pycache__``).
 """
 
 from __future__ import annotations
