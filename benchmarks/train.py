@@ -7,6 +7,7 @@ step latency, and the input/window/target experiments of the DTCN samples.
     python benchmarks/train.py window  --study DIR [--windows 5 10 20]
     python benchmarks/train.py target  --study DIR
     python benchmarks/train.py stacks  --study DIR [--epochs 2] [--trials 48]
+    python benchmarks/train.py latency --before PATH [--repeat 3] [--steps 1000]
 
 ``speed`` (synthetic data, Table 2 size, window 10, the paper's Table 5 sizes for the six DOFs):
 model-windows per second of the six DTCNs trained as one stacked network through the Lightning
@@ -16,6 +17,11 @@ the same run (the bound); one six-model ensemble step and a 200 s free run at 25
 NumPy engine and through the torch module (``DTCNPredictor(engine=False)``). ``--before
 PATH`` also runs PATH's own ``benchmarks/train.py speed`` (a git worktree of an older commit, e.g.
 ``git worktree add ../auvid-before c62016a``) with the same arguments, so both appear in one run.
+
+``latency``: only the ensemble step and the free run, of PATH's tree and of this one alternated
+``--repeat`` times (each in its own process, PATH's code on its own ``src``), then the median of
+each and the ratio after / before: on a machine whose speed drifts, alternating is what makes the
+two comparable.
 
 ``stacks`` (the study's training data, DIR as below): the wall time of training a seed's two
 ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of ``models/dbo-dtcn/s<seed>``) as one
@@ -191,6 +197,30 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
     print(f"final states of the two free runs: max |difference| {np.abs(a - b).max():.2e}")
 
 
+def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat: int) -> None:
+    import re
+
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    trees = {"before": os.path.abspath(before), "after": here}
+    pattern = {"step ms": r"\[numpy engine\] ensemble step .*?: ([0-9.]+) ms",
+               "free run s": r"\[numpy engine\] free-running simulation .*?: ([0-9.]+) s"}
+    got = {(label, key): [] for label in trees for key in pattern}
+    code = f"import train; train.latency({threads}, {sim_seconds}, {steps})"
+    for r in range(repeat):
+        for label, tree in trees.items():
+            env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
+            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(tree, "benchmarks"),
+                                 env=env, capture_output=True, text=True, check=True).stdout
+            values = {key: float(re.search(rx, out).group(1)) for key, rx in pattern.items()}
+            for key, v in values.items():
+                got[(label, key)].append(v)
+            print(f"round {r + 1} {label:6s} ({tree}): " +
+                  ", ".join(f"{key} {v:.3g}" for key, v in values.items()), flush=True)
+    for key in pattern:
+        b, a = (float(np.median(got[(label, key)])) for label in trees)
+        print(f"{key}: median before {b:.3g}, after {a:.3g} (after / before = {a / b:.2f})")
+
+
 def experiment(kind: str, study: str, dofs: list[str], epochs: int, windows: list[int]) -> None:
     import torch
 
@@ -282,7 +312,7 @@ def stacks(study: str, epochs: int, trials: int, seed: int = 1) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("what", nargs="?", default="speed", choices=["speed", "inputs", "window",
-                                                                  "target", "stacks"])
+                                                                  "target", "stacks", "latency"])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--windows-n", type=int, default=4096)
     ap.add_argument("--epochs", type=int, default=2)
@@ -294,7 +324,13 @@ def main() -> None:
     ap.add_argument("--dofs", nargs="+", default=["w", "q"])
     ap.add_argument("--windows", nargs="+", type=int, default=[5, 10, 20])
     ap.add_argument("--trials", type=int, default=48)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
+    if args.what == "latency":
+        if not args.before:
+            ap.error("latency needs --before PATH (a git worktree of the commit to compare with)")
+        latency_ab(args.before, args.threads, args.sim_seconds, args.steps, args.repeat)
+        return
     if args.what == "stacks":
         stacks(args.study, args.epochs, args.trials)
         return
