@@ -167,8 +167,8 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
         start = time.perf_counter()
         predictor = DTCNPredictor("dtcn", models, list(STATE[:6]), scaler, "increment", **kw)
         predictor.network(np.zeros((1, 10, 10), np.float32))
-        print(f"[{label}] set-up and first forward (numba: compiled, or loaded from its cache): "
-              f"{time.perf_counter() - start:.2f} s")
+        how = " (numba compiles the engine, or loads it from its cache)" if predictor.engine else ""
+        print(f"[{label}] set-up and first forward{how}: {time.perf_counter() - start:.2f} s")
         plant = EnsemblePlant(predictor, INPUTS, 10, 0.04, env, list(STATE[:6]))
         plant.reset(state)
         for _ in range(5):
