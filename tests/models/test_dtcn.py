@@ -89,7 +89,7 @@ def test_numpy_engine_equals_the_models_one_by_one(settings, sizes, batch):
 
     torch.manual_seed(2)
     models = [DTCN(DTCNConfig(10, 10, **settings, neurons=n, keys=k)).eval() for n, k in sizes]
-    engine = NumpyDTCN(stack_weights(models), models[0].cfg)
+    engine = NumpyDTCN(stack_weights(models), [m.cfg for m in models])
     shared = torch.randn(batch, 10, 10)
     own = torch.randn(batch, len(models), 10, 10)  # model m reads own[:, m]
     with torch.no_grad():
@@ -110,9 +110,14 @@ def test_engine_runs_each_gru_over_its_own_units_and_its_gates_stay_within_float
     torch.manual_seed(4)
     sizes = [(5, 2), (12, 3), (9, 4)]
     models = [DTCN(DTCNConfig(10, 10, filters=8, neurons=n, keys=k)).eval() for n, k in sizes]
-    engine = NumpyDTCN(stack_weights(models), models[0].cfg)
+    engine = NumpyDTCN(stack_weights(models), [m.cfg for m in models])
     assert engine.hp == 12
-    assert engine.sizes.tolist() == [5, 12, 9] * 2  # forward GRUs, then the reverse ones
+    # the recurrent weights of each GRU without the padding: 3 H^2 per GRU, two GRUs per model
+    assert engine.w_hh.size == 2 * sum(3 * n * n for n, _ in sizes)
+    x_in = torch.randn(3, 10, 10)
+    with torch.no_grad():
+        ref = torch.stack([m(x_in) for m in models], dim=1).numpy()
+    np.testing.assert_allclose(engine(x_in.numpy()), ref, atol=1e-5)
     x = np.linspace(-12, 12, 4801, dtype=np.float32)
     tanh = np.array([_tanh(v) for v in x])
     sigmoid = np.array([_sigmoid(v) for v in x])

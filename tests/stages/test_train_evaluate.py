@@ -49,6 +49,7 @@ def test_train_then_evaluate_two_seeds(study):
                 info = json.loads((models / f"{method}/s{seed}/{d}/model.json").read_text())
                 assert info["seed"] == seed and info["dof"] == d and info["epochs"] == 1
                 assert info["method"] == method
+                assert not [k for k in info if "wall" in k]  # timings: train_summary.csv only
             assert (models / f"arx/s{seed}/{d}.joblib").is_file()
     assert (models / "mechanistic/coefficients.json").is_file()
     w0 = load_dtcn(models / "dtcn/s0/u")[0].state_dict()
@@ -59,6 +60,7 @@ def test_train_then_evaluate_two_seeds(study):
     dtcn = summary[summary.method == "dtcn"]
     assert sorted(zip(dtcn.seed, dtcn.dof, strict=True)) == [(s, d) for s in (0, 1) for d in sorted(DOFS)]
     assert dtcn.es_rmse.notna().all() and dtcn.es_rmse_target.notna().all()
+    assert (dtcn.wall_s > 0).all()
     assert not dtcn.tuned.any() and (dtcn.simulation_mode == "none").all()
     assert sorted(summary[summary.method == "arx"].seed.unique()) == [0, 1]
     assert summary[summary.method == "persistence"].seed.isna().all()

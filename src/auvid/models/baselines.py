@@ -70,7 +70,7 @@ class DTCNPredictor:
         self.name, self.dofs, self.scaler, self.target = name, list(dofs), scaler, target
         self.models = models
         self.stacked = StackedDTCN(models).eval()
-        self.engine = NumpyDTCN(self.stacked.weights(), self.stacked.cfg) if engine else None
+        self.engine = NumpyDTCN(self.stacked.weights(), [m.cfg for m in models]) if engine else None
         self._torch = torch
         self._y_std = scaler.y_std.astype(np.float64)
         self._y_mean = scaler.y_mean.astype(np.float64)

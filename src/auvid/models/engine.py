@@ -9,10 +9,12 @@ once for row-major products:
 * each TCN convolution is one batched product of the im2col window, ``(G, B*L, k*C) @ (G, k*C,
   out)`` over the G = 2M TCNs; on a shared input the first layer (and its 1x1 skip) is one product
   per direction for all M models;
-* the 2M GRUs (Eq. 10-13) take their input projections in one product; their recurrences,
-  attention (Eq. 14, 1/sqrt(keys) folded into the query weights) and the head run in one compiled
-  loop (``_recurrence_head``) over each GRU's own hidden units, not the padded ones, with the
-  gates' tanh and sigmoid as a rational function that the compiler vectorises (``_tanh``).
+* the 2M GRUs (Eq. 10-13) take their input projections in one product per model, over its own
+  hidden units; their recurrences, attention (Eq. 14, 1/sqrt(keys) folded into the query weights)
+  and the head run in one compiled loop (``_recurrence_head``) over each model's own hidden units
+  and keys, not the padded ones, all B rows at once (each weight row is read once per step for
+  every row), with the gates' tanh and sigmoid as a rational function that the compiler
+  vectorises (``_tanh``).
 
 It computes what ``stacked_forward`` computes in eval mode (dropout is the identity), equal up to
 float32 rounding; training, large batches and GPUs stay with the PyTorch modules.
@@ -40,7 +42,7 @@ _B0, _B2, _B4, _B6 = _BETA
 _NINE, _HALF = np.float32(9.0), np.float32(0.5)
 
 
-@njit(cache=True, fastmath=True, inline="always")
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _tanh(x):
     x = min(max(x, -_NINE), _NINE)
     x2 = x * x
@@ -49,7 +51,7 @@ def _tanh(x):
     return x * p / q
 
 
-@njit(cache=True, fastmath=True, inline="always")
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _sigmoid(x):
     return _HALF + _HALF * _tanh(_HALF * x)  # 1 / (1 + e^-x) = (1 + tanh(x / 2)) / 2
 
@@ -82,83 +84,102 @@ def _bias_relu(y, b):
     return y
 
 
-@njit(cache=True, fastmath=True)
-def _recurrence_head(gi, w_hh, b_hh, sizes, w_qkv, b_qkv, w_o, b_o, w_head, b_head, out):
-    """The 2M GRUs, attention and head of M models on B windows; writes ``out`` (B, M).
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _recurrence_head(L, gi, gi_at, b_ih, w_hh, hh_at, b_hh, sizes, keys, w_qkv, b_qkv, w_o, b_o,
+                     w_head, b_head, out):
+    """The 2M GRUs, attention and head of M models on B windows of L steps; writes ``out`` (B, M).
 
-    ``gi`` (M, B, L, 2, 3Hp): input projections (bias included) per direction, gates r, z, n;
-    ``w_hh`` (2M, Hp, 3Hp) and ``b_hh`` (2M, 3Hp), direction-major; ``sizes`` (2M,): the hidden
-    units each GRU uses (the rest are padding and stay zero); ``w_qkv`` (M, 2Hp, 3K), ``b_qkv``
-    (M, 3K), ``w_o`` (M, K, 2Hp), ``b_o`` (M, 2Hp), ``w_head`` (M, 2Hp), ``b_head`` (M,).
+    Model m has H = ``sizes[m]`` hidden units per direction and k = ``keys[m]`` keys; its entries
+    of the padded arrays come first:
+
+    * ``gi[gi_at[m]:gi_at[m + 1]]``: its input projections (B, L, 2, 3H) without bias, per
+      direction the gates r, z, n; ``b_ih`` (M, 2, 3Hp) their biases;
+    * ``w_hh[hh_at[g]:hh_at[g + 1]]``: GRU g's (H, 3H) recurrent weights (g = m forward, M + m
+      reverse), ``b_hh`` (2M, 3Hp) its biases;
+    * ``w_qkv`` (M, 2Hp, 3K): rows [forward h | reverse h] (2H), columns [q | k | v] (k each);
+      ``b_qkv`` (M, 3K); ``w_o`` (M, K, 2Hp), ``b_o`` (M, 2Hp), ``w_head`` (M, 2Hp), ``b_head`` (M,).
+
+    ``error_model="numpy"``: no zero-division check, so the gate loops vectorise.
     """
-    M, B, L = gi.shape[0], gi.shape[1], gi.shape[2]
-    Hp = w_hh.shape[1]
+    M, B, Hp = sizes.shape[0], out.shape[0], b_ih.shape[2] // 3
     K = w_qkv.shape[2] // 3
-    D = 2 * Hp
-    gh = np.empty(3 * Hp, np.float32)
-    h = np.empty(Hp, np.float32)
-    hs = np.empty((L, D), np.float32)  # [forward h | reverse h] at each time step
-    q = np.empty(K, np.float32)
-    kv = np.empty((L, 2 * K), np.float32)
+    gh = np.empty((B, 3 * Hp), np.float32)
+    h = np.empty((B, Hp), np.float32)
+    hs = np.empty((B, L, 2 * Hp), np.float32)  # [forward h | reverse h] at each time step
+    q = np.empty((B, K), np.float32)
+    kv = np.empty((B, L, 2 * K), np.float32)
     score = np.empty(L, np.float32)
-    z = np.empty(D, np.float32)
+    z = np.empty(2 * Hp, np.float32)
     for m in range(M):
+        H, k_m = sizes[m], keys[m]
+        H2, H3 = 2 * H, 3 * H
+        x_m = gi[gi_at[m]:gi_at[m + 1]].reshape((B, L, 2, H3))
+        for d in range(2):  # forward, then reverse in reversed time
+            g = d * M + m
+            w = w_hh[hh_at[g]:hh_at[g + 1]].reshape((H, H3))
+            bias, bi = b_hh[g], b_ih[m, d]
+            h[:] = 0.0
+            for step in range(L):
+                t = step if d == 0 else L - 1 - step
+                for b in range(B):
+                    gh[b, :H3] = bias[:H3]
+                for i in range(H):  # (array views, not flat offsets: the loops vectorise)
+                    wi = w[i]
+                    for b in range(B):
+                        hi, g_b = h[b, i], gh[b]
+                        for j in range(H3):
+                            g_b[j] += hi * wi[j]
+                for b in range(B):
+                    x, g_b, h_b, hs_t = x_m[b, t, d], gh[b], h[b], hs[b, t, d * H:]
+                    for j in range(H):  # Eq. 10-13
+                        r = _sigmoid((x[j] + bi[j]) + g_b[j])
+                        u = _sigmoid((x[H + j] + bi[H + j]) + g_b[H + j])
+                        n = _tanh((x[2 * H + j] + bi[2 * H + j]) + r * g_b[2 * H + j])
+                        h_b[j] = n + u * (h_b[j] - n)  # (1 - z) n + z h
+                        hs_t[j] = h_b[j]
+        # Eq. 14, only the last query: the head reads the last time step
         wq = w_qkv[m]
         for b in range(B):
-            hs[:] = 0.0
-            for d in range(2):  # forward, then reverse in reversed time
-                g = d * M + m
-                H, w, bias = sizes[g], w_hh[g], b_hh[g]
-                h[:] = 0.0
-                for step in range(L):
-                    t = step if d == 0 else L - 1 - step
-                    x = gi[m, b, t, d]
-                    gh[:] = bias
-                    for i in range(H):
-                        hi, wi = h[i], w[i]
-                        for j in range(H):
-                            gh[j] += hi * wi[j]
-                            gh[Hp + j] += hi * wi[Hp + j]
-                            gh[2 * Hp + j] += hi * wi[2 * Hp + j]
-                    for j in range(H):  # Eq. 10-13
-                        r = _sigmoid(x[j] + gh[j])
-                        u = _sigmoid(x[Hp + j] + gh[Hp + j])
-                        n = _tanh(x[2 * Hp + j] + r * gh[2 * Hp + j])
-                        h[j] = n + u * (h[j] - n)  # (1 - z) n + z h
-                        hs[t, d * Hp + j] = h[j]
-            # Eq. 14, only the last query: the head reads the last time step
-            q[:] = b_qkv[m, :K]
-            for i in range(D):
-                hi = hs[L - 1, i]
-                for k in range(K):
-                    q[k] += hi * wq[i, k]
+            q[b, :k_m] = b_qkv[m, :k_m]
+            for t in range(L):
+                kv[b, t, :2 * k_m] = b_qkv[m, k_m:3 * k_m]
+        for i in range(H2):
+            w_q, w_kv = wq[i, :k_m], wq[i, k_m:3 * k_m]
+            for b in range(B):
+                hi, q_b = hs[b, L - 1, i], q[b]
+                for k in range(k_m):
+                    q_b[k] += hi * w_q[k]
+            for t in range(L):
+                for b in range(B):
+                    hi, kv_bt = hs[b, t, i], kv[b, t]
+                    for k in range(2 * k_m):
+                        kv_bt[k] += hi * w_kv[k]
+        for b in range(B):
             top = -np.inf
             for t in range(L):
-                kv[t] = b_qkv[m, K:]
-                for i in range(D):
-                    hi = hs[t, i]
-                    for k in range(2 * K):
-                        kv[t, k] += hi * wq[i, K + k]
                 st = np.float32(0.0)
-                for k in range(K):
-                    st += kv[t, k] * q[k]
+                for k in range(k_m):
+                    st += kv[b, t, k] * q[b, k]
                 score[t] = st
                 top = max(top, st)
             total = np.float32(0.0)
             for t in range(L):
                 score[t] = math.exp(score[t] - top)
                 total += score[t]
-            z[:] = hs[L - 1] + b_o[m]
-            for k in range(K):
+            for i in range(H2):
+                z[i] = hs[b, L - 1, i] + b_o[m, i]
+            for k in range(k_m):
                 c = np.float32(0.0)
                 for t in range(L):
-                    c += score[t] * kv[t, K + k]
+                    c += score[t] * kv[b, t, k_m + k]
                 c /= total
-                for i in range(D):
-                    z[i] += c * w_o[m, k, i]
+                w_ok = w_o[m, k]
+                for i in range(H2):
+                    z[i] += c * w_ok[i]
             y = b_head[m]
-            for i in range(D):
-                y += z[i] * w_head[m, i]
+            w_h = w_head[m]
+            for i in range(H2):
+                y += z[i] * w_h[i]
             out[b, m] = y
 
 
@@ -170,13 +191,14 @@ class NumpyDTCN:
     ----------
     weights : dict of str to torch.Tensor
         ``auvid.models.dtcn.stack_weights`` of the M models.
-    cfg : DTCNConfig
-        Their common Table 2 settings.
+    cfgs : list of DTCNConfig
+        The M models' settings: common Table 2 settings, each its own ``neurons`` and ``keys``.
     """
 
-    def __init__(self, weights: dict, cfg):
+    def __init__(self, weights: dict, cfgs: list):
         W = {k: v.detach().cpu().numpy().astype(np.float32) for k, v in weights.items()}
-        self.M = M = int(W["q_scale"].shape[0])
+        cfg = cfgs[0]
+        self.M = M = len(cfgs)
         self.k = cfg.kernel_size
         G = 2 * M
         self.blocks = []  # per block: ([(grouped (w, b), shared (w, b), dilation) per layer], skip)
@@ -186,18 +208,49 @@ class NumpyDTCN:
             skip = self._conv_weights(W[f"skip{b}.w"], W[f"skip{b}.b"], G) \
                 if f"skip{b}.w" in W else None
             self.blocks.append((layers, skip))
-        self.hp = int(W["w_hh"].shape[1])
-        self.w_ih, self.b_ih = W["w_ih"], W["b_ih"]  # (M, 2F, 6Hp), (M, 1, 6Hp)
-        self.w_hh, self.b_hh = W["w_hh"], np.ascontiguousarray(W["b_hh"][:, 0])  # (2M, Hp, 3Hp), (2M, 3Hp)
+        self.hp = Hp = int(W["w_hh"].shape[1])
+        self.sizes = np.array([c.neurons for c in cfgs], np.int64)
+        self.keys = np.array([c.keys for c in cfgs], np.int64)
+        K = int(W["wq"].shape[-1])
+        # Each model's own entries, moved to the front of the padded arrays (padding is zero and
+        # stays zero, so leaving it out changes nothing): input projections (2F, 2 x 3H) per model
+        # (gates r, z, n per direction), recurrent weights (H, 3H) per GRU in one flat array.
+        w_ih = W["w_ih"].reshape(M, -1, 2, 3, Hp)
+        self.w_in = [np.ascontiguousarray(w_ih[m, :, :, :, :H].reshape(w_ih.shape[1], 6 * H))
+                     for m, H in enumerate(self.sizes)]
+        self._widths = [w.shape[1] for w in self.w_in]
+        self.b_in = np.zeros((M, 2, 3 * Hp), np.float32)
+        w_hh = W["w_hh"].reshape(G, Hp, 3, Hp)
+        b_hh = W["b_hh"].reshape(G, 3, Hp)
+        self.b_hh = np.zeros((G, 3 * Hp), np.float32)
+        hh = []
+        for g in range(G):
+            H = int(self.sizes[g % M])
+            hh.append(w_hh[g, :H, :, :H].reshape(-1))
+            self.b_hh[g, :3 * H] = b_hh[g, :, :H].reshape(-1)
+        for m, H in enumerate(self.sizes):
+            self.b_in[m, :, :3 * H] = W["b_ih"].reshape(M, 2, 3, Hp)[m, :, :, :H].reshape(2, -1)
+        self.w_hh = np.concatenate(hh)
+        self.hh_at = np.r_[0, np.cumsum([a.size for a in hh])].astype(np.int64)
+        # attention and head: rows [forward h | reverse h] (2H), columns [q | k | v] (k each),
+        # with the 1/sqrt(keys) scale folded into the query
         s = W["q_scale"]
-        self.keys = int(W["wq"].shape[-1])
-        self.w_qkv = np.ascontiguousarray(np.concatenate(
-            [W["wq"] * s[:, None, None], W["wk"], W["wv"]], axis=-1))  # (M, 2Hp, 3K)
-        self.b_qkv = np.ascontiguousarray(np.concatenate(
-            [W["bq"] * s[:, None], W["bk"], W["bv"]], axis=-1))  # (M, 3K)
-        self.w_o, self.b_o = W["wo"], W["bo"]  # (M, K, 2Hp), (M, 2Hp)
-        self.w_head, self.b_head = W["wh"], W["bh"]  # (M, 2Hp), (M,)
-        self.sizes = self._hidden_sizes()
+        w_qkv = np.concatenate([W["wq"] * s[:, None, None], W["wk"], W["wv"]], axis=-1)
+        b_qkv = np.concatenate([W["bq"] * s[:, None], W["bk"], W["bv"]], axis=-1)
+        self.w_qkv = np.zeros((M, 2 * Hp, 3 * K), np.float32)
+        self.b_qkv = np.zeros((M, 3 * K), np.float32)
+        self.w_o = np.zeros((M, K, 2 * Hp), np.float32)
+        self.b_o = np.zeros((M, 2 * Hp), np.float32)
+        self.w_head = np.zeros((M, 2 * Hp), np.float32)
+        for m, (H, k) in enumerate(zip(self.sizes, self.keys, strict=True)):
+            rows = np.r_[0:H, Hp:Hp + H]
+            cols = np.r_[0:k, K:K + k, 2 * K:2 * K + k]
+            self.w_qkv[m, :2 * H, :3 * k] = w_qkv[m][np.ix_(rows, cols)]
+            self.b_qkv[m, :3 * k] = b_qkv[m, cols]
+            self.w_o[m, :k, :2 * H] = W["wo"][m][np.ix_(np.arange(k), rows)]
+            self.b_o[m, :2 * H] = W["bo"][m, rows]
+            self.w_head[m, :2 * H] = W["wh"][m, rows]
+        self.b_head = W["bh"]
 
     def _conv_weights(self, w: np.ndarray, b: np.ndarray, G: int):
         """A grouped conv weight (G*out, C, k) as (G, k*C, out), tap-major like the im2col window,
@@ -251,27 +304,20 @@ class NumpyDTCN:
             h_in = h
         return h_in
 
-    def _hidden_sizes(self) -> np.ndarray:
-        """Per GRU, 1 + the last unit whose candidate n has a nonzero input weight or bias: the
-        units beyond it get n = tanh(0) = 0, so from h = 0 they stay 0 and can be skipped."""
-        M, Hp = self.M, self.hp
-        n_in = self.w_ih.reshape(M, -1, 2, 3, Hp)[:, :, :, 2].transpose(2, 0, 1, 3)
-        n_in = np.abs(n_in.reshape(2 * M, -1, Hp)).sum(axis=1)  # (2M, Hp)
-        n_in += np.abs(self.b_ih.reshape(M, 2, 3, Hp)[:, :, 2].transpose(1, 0, 2).reshape(2 * M, Hp))
-        n_in += np.abs(self.w_hh[:, :, 2 * Hp:]).sum(axis=1) + np.abs(self.b_hh[:, 2 * Hp:])
-        live = n_in > 0
-        return np.array([Hp - int(np.argmax(row[::-1])) if row.any() else 0 for row in live],
-                        dtype=np.int64)
-
     def __call__(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=np.float32)
         M = self.M
         y = self.tcn(x)
         seq = np.concatenate([y[:M], y[M:, :, ::-1]], axis=-1)  # (M, B, L, 2F)
         _, B, L, F2 = seq.shape
-        gi = np.matmul(seq.reshape(M, B * L, F2), self.w_ih)
-        gi += self.b_ih
+        widths = self._widths
+        gi_at = np.r_[0, np.cumsum(widths) * (B * L)].astype(np.int64)
+        gi = np.empty(int(gi_at[-1]), np.float32)
+        for m, w in enumerate(self.w_in):  # each model's own input projections
+            np.matmul(seq[m].reshape(B * L, F2), w,
+                      out=gi[gi_at[m]:gi_at[m + 1]].reshape(B * L, widths[m]))
         out = np.empty((B, M), np.float32)
-        _recurrence_head(gi.reshape(M, B, L, 2, 3 * self.hp), self.w_hh, self.b_hh, self.sizes,
-                         self.w_qkv, self.b_qkv, self.w_o, self.b_o, self.w_head, self.b_head, out)
+        _recurrence_head(L, gi, gi_at, self.b_in, self.w_hh, self.hh_at, self.b_hh, self.sizes,
+                         self.keys, self.w_qkv, self.b_qkv, self.w_o, self.b_o, self.w_head,
+                         self.b_head, out)
         return out

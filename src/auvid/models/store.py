@@ -9,6 +9,9 @@ MANIFEST = "manifest.json"
 
 
 def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
+    """``weights.pt`` and ``model.json`` (settings, hyperparameters, epoch selection). No timings:
+    the same training gives the same bytes, so ``dvc repro`` does not rerun the stages after
+    ``train`` when a rerun reproduces its models (the wall times are in ``train_summary.csv``)."""
     import torch
 
     folder = Path(folder)
@@ -18,7 +21,7 @@ def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
             "config": result.model.cfg.to_dict(), "hparams": result.hparams,
             "val_rmse": result.val_rmse, "epochs": result.epochs, "best_epoch": result.best_epoch,
             "selection": result.selection, "history_val_loss": result.history,
-            "wall_s": result.wall_s, "inputs": data.inputs,
+            "inputs": data.inputs,
             "window": data.window, "target": data.target, "data_hash": data_hash,
             "simulation": {"mode": result.simulation_mode, "epochs": result.simulation_epochs,
                            "kept": result.simulation_kept,
