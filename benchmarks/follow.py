@@ -7,6 +7,8 @@ simulated seconds on the paper's Table 9 route (or ``--route folder`` with waypo
 same plant is stepped bare (no guidance or control) for the same number of steps: the reference.
 Printed: wall seconds per simulated second, the ratio closed loop / bare plant (the controller's
 overhead), and the projected wall time of the whole sweep along the route (target < 60 s on 2 cores).
+Each plant takes one step before it is timed (numba compiles the engine or loads it from its
+cache, once per process); that first step is printed on its own.
 The learned plant runs its few-row steps on the NumPy engine (``auvid.models.engine``); the row
 ``learned, torch`` is the same plant with every step on the torch module, in the same run.
 ``--full`` runs the whole sweep instead of projecting it. ``--stage`` also times the follow
@@ -86,7 +88,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{'full sweep' if args.full else f'{sim_s:.0f} simulated s'} per plant; torch threads {args.threads}")
     print(f"{'plant':14s} {'dt':>6s} {'loop s/sim-s':>13s} {'bare s/sim-s':>13s} {'ratio':>6s} "
           f"{'sweep (proj.) s':>16s}")
+    warm = {}
     for name, plant in plants.items():
+        start = time.perf_counter()  # one step first: numba compiles the engine or loads its cache
+        plant.current_ned = currents.copy()
+        plant.reset(np.tile(state0, (len(currents), 1)), None)
+        plant.step(np.zeros((len(currents), 2)))
+        warm[name] = time.perf_counter() - start
         start = time.perf_counter()
         runs = follow_route(plant, waypoints, state0, currents, follow.los, autopilot, sim_s)
         loop = time.perf_counter() - start
@@ -102,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:14s} {plant.dt:6.3f} {per_s:13.4f} {bare / max(simulated, 1e-9):13.4f} "
               f"{loop / max(bare, 1e-9):6.2f} {per_s * route_s:16.1f}"
               + ("" if not args.full else f"   statuses {[r.status for r in runs]}"))
+    print("first step (set-up, not in the figures above): "
+          + ", ".join(f"{k} {v:.2f} s" for k, v in warm.items()))
     if args.stage:
         stage_batch(args.models, follow, currents, state0, sim_s, route_s)
     return 0

@@ -18,10 +18,10 @@ NumPy engine and through the torch module (``DTCNPredictor(engine=False)``). ``-
 PATH`` also runs PATH's own ``benchmarks/train.py speed`` (a git worktree of an older commit, e.g.
 ``git worktree add ../auvid-before c62016a``) with the same arguments, so both appear in one run.
 
-``latency``: only the ensemble step and the free run, of PATH's tree and of this one alternated
-``--repeat`` times (each in its own process, PATH's code on its own ``src``), then the median of
-each and the ratio after / before: on a machine whose speed drifts, alternating is what makes the
-two comparable.
+``latency``: only the ensemble step (one row and six), and the free run, of PATH's tree and of
+this one alternated ``--repeat`` times (each in its own process, PATH's code on its own ``src``),
+then the median of each, the ratio after / before and the median of each round's ratio: on a
+machine whose speed drifts, alternating is what makes the two comparable.
 
 ``stacks`` (the study's training data, DIR as below): the wall time of training a seed's two
 ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of ``models/dbo-dtcn/s<seed>``) as one
@@ -203,6 +203,7 @@ def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     trees = {"before": os.path.abspath(before), "after": here}
     pattern = {"step ms": r"\[numpy engine\] ensemble step .*?: ([0-9.]+) ms",
+               "6-row step ms": r"\[numpy engine\] ensemble step .*?batch of 6 rows: ([0-9.]+) ms",
                "free run s": r"\[numpy engine\] free-running simulation .*?: ([0-9.]+) s"}
     got = {(label, key): [] for label in trees for key in pattern}
     code = f"import train; train.latency({threads}, {sim_seconds}, {steps})"
@@ -218,7 +219,9 @@ def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat
                   ", ".join(f"{key} {v:.3g}" for key, v in values.items()), flush=True)
     for key in pattern:
         b, a = (float(np.median(got[(label, key)])) for label in trees)
-        print(f"{key}: median before {b:.3g}, after {a:.3g} (after / before = {a / b:.2f})")
+        rounds = np.array(got[("after", key)]) / np.array(got[("before", key)])
+        print(f"{key}: median before {b:.3g}, after {a:.3g} (after / before = {a / b:.2f}; "
+              f"median of the rounds' ratios {np.median(rounds):.2f})")
 
 
 def experiment(kind: str, study: str, dofs: list[str], epochs: int, windows: list[int]) -> None:
