@@ -7,7 +7,7 @@ step latency, and the input/window/target experiments of the DTCN samples.
     python benchmarks/train.py window  --study DIR [--windows 5 10 20]
     python benchmarks/train.py target  --study DIR
     python benchmarks/train.py stacks  --study DIR [--epochs 2] [--trials 48]
-    python benchmarks/train.py latency --before PATH [--repeat 3] [--steps 1000]
+    python benchmarks/train.py latency --before PATH [--repeat 3] [--steps 1000] [--models DIR]
 
 ``speed`` (synthetic data, Table 2 size, window 10, the paper's Table 5 sizes for the six DOFs):
 model-windows per second of the six DTCNs trained as one stacked network through the Lightning
@@ -18,10 +18,12 @@ NumPy engine and through the torch module (``DTCNPredictor(engine=False)``). ``-
 PATH`` also runs PATH's own ``benchmarks/train.py speed`` (a git worktree of an older commit, e.g.
 ``git worktree add ../auvid-before c62016a``) with the same arguments, so both appear in one run.
 
-``latency``: only the ensemble step (one row and six), and the free run, of PATH's tree and of
-this one alternated ``--repeat`` times (each in its own process, PATH's code on its own ``src``),
-then the median of each, the ratio after / before and the median of each round's ratio: on a
-machine whose speed drifts, alternating is what makes the two comparable.
+``latency``: only the ensemble step (one row and six), and the free run, of PATH's library and of
+this tree's alternated ``--repeat`` times (each in its own process: this benchmark's code with
+PATH's ``src`` or this tree's), then the median of each, the ratio after / before and the median
+of each round's ratio: on a machine whose speed drifts, alternating is what makes the two
+comparable. ``--models DIR`` times that folder's DBO-DTCN ensemble (e.g. the study's own tuned
+sizes) instead of random networks of the Table 5 sizes.
 
 ``stacks`` (the study's training data, DIR as below): the wall time of training a seed's two
 ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of ``models/dbo-dtcn/s<seed>``) as one
@@ -128,7 +130,10 @@ def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
           f"backward) = {bound:.0f} windows/s; stacked Lightning = {stacked / bound:.2f} of it")
 
 
-def latency(threads: int, sim_seconds: float, steps: int) -> None:
+def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None = None) -> None:
+    """``models_dir``: time that folder's DBO-DTCN ensemble (first seed) instead of random
+    networks of the Table 5 sizes; its outputs are scaled down like theirs (a timing, not a
+    simulation of the vehicle)."""
     import torch
 
     from auvid.data.schema import STATE
@@ -140,7 +145,17 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     models = []
-    for neurons, keys in SIZES:
+    if models_dir is not None:
+        from auvid.models.ensemble import load_predictor
+
+        models = load_predictor(models_dir, "dbo-dtcn")[0].models
+        shapes = {(m.cfg.n_inputs, m.cfg.window) for m in models}
+        if shapes != {(10, 10)}:
+            raise SystemExit(f"--models {models_dir}: (inputs, window) {sorted(shapes)}; this "
+                             "benchmark steps 10 inputs over a window of 10")
+        print(f"{models_dir} dbo-dtcn: (neurons, keys) "
+              f"{[(m.cfg.neurons, m.cfg.keys) for m in models]}")
+    for neurons, keys in SIZES if models_dir is None else ():
         m = DTCN(DTCNConfig(10, 10, neurons=neurons, keys=keys)).eval()
         with torch.no_grad():
             m.head.weight.mul_(1e-3)  # keep the random models' increments small
@@ -197,7 +212,8 @@ def latency(threads: int, sim_seconds: float, steps: int) -> None:
     print(f"final states of the two free runs: max |difference| {np.abs(a - b).max():.2e}")
 
 
-def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat: int) -> None:
+def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat: int,
+               models_dir: str | None = None) -> None:
     import re
 
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -206,11 +222,12 @@ def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat
                "6-row step ms": r"\[numpy engine\] ensemble step .*?batch of 6 rows: ([0-9.]+) ms",
                "free run s": r"\[numpy engine\] free-running simulation .*?: ([0-9.]+) s"}
     got = {(label, key): [] for label in trees for key in pattern}
-    code = f"import train; train.latency({threads}, {sim_seconds}, {steps})"
+    models = None if models_dir is None else os.path.abspath(models_dir)
+    code = f"import train; train.latency({threads}, {sim_seconds}, {steps}, {models!r})"
     for r in range(repeat):
-        for label, tree in trees.items():
+        for label, tree in trees.items():  # this benchmark's code on each tree's library
             env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
-            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(tree, "benchmarks"),
+            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(here, "benchmarks"),
                                  env=env, capture_output=True, text=True, check=True).stdout
             values = {key: float(re.search(rx, out).group(1)) for key, rx in pattern.items()}
             for key, v in values.items():
@@ -328,11 +345,13 @@ def main() -> None:
     ap.add_argument("--windows", nargs="+", type=int, default=[5, 10, 20])
     ap.add_argument("--trials", type=int, default=48)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--models", default=None,
+                    help="latency: a trained models folder whose DBO-DTCN ensemble is timed")
     args = ap.parse_args()
     if args.what == "latency":
         if not args.before:
             ap.error("latency needs --before PATH (a git worktree of the commit to compare with)")
-        latency_ab(args.before, args.threads, args.sim_seconds, args.steps, args.repeat)
+        latency_ab(args.before, args.threads, args.sim_seconds, args.steps, args.repeat, args.models)
         return
     if args.what == "stacks":
         stacks(args.study, args.epochs, args.trials)
