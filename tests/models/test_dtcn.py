@@ -118,6 +118,9 @@ def test_engine_runs_each_gru_over_its_own_units_and_its_gates_stay_within_float
     with torch.no_grad():
         ref = torch.stack([m(x_in) for m in models], dim=1).numpy()
     np.testing.assert_allclose(engine(x_in.numpy()), ref, atol=1e-5)
+    # configs that are not the weights' (order swapped) are refused, not run
+    with pytest.raises(ValueError, match=r"configs \(neurons \[12, 5, 9\]"):
+        NumpyDTCN(stack_weights(models), [models[1].cfg, models[0].cfg, models[2].cfg])
     x = np.linspace(-12, 12, 4801, dtype=np.float32)
     tanh = np.array([_tanh(v) for v in x])
     sigmoid = np.array([_sigmoid(v) for v in x])

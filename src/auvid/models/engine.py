@@ -212,6 +212,11 @@ class NumpyDTCN:
         self.sizes = np.array([c.neurons for c in cfgs], np.int64)
         self.keys = np.array([c.keys for c in cfgs], np.int64)
         K = int(W["wq"].shape[-1])
+        if (len(W["q_scale"]) != M or self.sizes.max() != Hp or self.keys.max() != K
+                or not np.allclose(W["q_scale"], 1.0 / np.sqrt(self.keys))):
+            raise ValueError(f"NumpyDTCN: configs (neurons {self.sizes.tolist()}, keys "
+                             f"{self.keys.tolist()}) do not match the stacked weights of "
+                             f"{len(W['q_scale'])} models (hidden size {Hp}, keys {K})")
         # Each model's own entries, moved to the front of the padded arrays (padding is zero and
         # stays zero, so leaving it out changes nothing): input projections (2F, 2 x 3H) per model
         # (gates r, z, n per direction), recurrent weights (H, 3H) per GRU in one flat array.
