@@ -144,7 +144,6 @@ def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None
 
     torch.set_num_threads(threads)
     torch.manual_seed(0)
-    models = []
     if models_dir is not None:
         from auvid.models.ensemble import load_predictor
 
@@ -155,12 +154,14 @@ def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None
                              "benchmark steps 10 inputs over a window of 10")
         print(f"{models_dir} dbo-dtcn: (neurons, keys) "
               f"{[(m.cfg.neurons, m.cfg.keys) for m in models]}")
-    for neurons, keys in SIZES if models_dir is None else ():
-        m = DTCN(DTCNConfig(10, 10, neurons=neurons, keys=keys)).eval()
-        with torch.no_grad():
-            m.head.weight.mul_(1e-3)  # keep the random models' increments small
-            m.head.bias.zero_()
-        models.append(m)
+    else:
+        models = []
+        for neurons, keys in SIZES:
+            m = DTCN(DTCNConfig(10, 10, neurons=neurons, keys=keys)).eval()
+            with torch.no_grad():
+                m.head.weight.mul_(1e-3)  # keep the random models' increments small
+                m.head.bias.zero_()
+            models.append(m)
     scaler = Scaler(np.zeros(10), np.ones(10), np.zeros(6), np.full(6, 1e-3))
     env = Envelope(INPUTS, np.full(10, -1e9), np.full(10, 1e9), 0.0, np.full(10, -0.35),
                    np.full(10, 0.35))
