@@ -8,6 +8,7 @@ step latency, and the input/window/target experiments of the DTCN samples.
     python benchmarks/train.py target  --study DIR
     python benchmarks/train.py stacks  --study DIR [--epochs 2] [--trials 48]
     python benchmarks/train.py latency --before PATH [--repeat 3] [--steps 1000] [--models DIR]
+    python benchmarks/train.py fit     --before PATH [--repeat 3] [--windows-n 4096] [--epochs 2]
 
 ``speed`` (synthetic data, Table 2 size, window 10, the paper's Table 5 sizes for the six DOFs):
 model-windows per second of the six DTCNs trained as one stacked network through the Lightning
@@ -24,6 +25,9 @@ PATH's ``src`` or this tree's), then the median of each, the ratio after / befor
 of each round's ratio: on a machine whose speed drifts, alternating is what makes the two
 comparable. ``--models DIR`` times that folder's DBO-DTCN ensemble (e.g. the study's own tuned
 sizes) instead of random networks of the Table 5 sizes.
+
+``fit``: only the six stacked DTCNs through Lightning (as in ``speed``), PATH's library and this
+tree's alternated ``--repeat`` times in the same way, with the median of each round's ratio.
 
 ``stacks`` (the study's training data, DIR as below): the wall time of training a seed's two
 ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of ``models/dbo-dtcn/s<seed>``) as one
@@ -80,7 +84,14 @@ def flops_per_window(cfg) -> float:
     return fc.get_total_flops() / 64
 
 
-def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
+def synthetic(n: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(0)
+    return (rng.normal(size=(n, 10, 10)).astype(np.float32),
+            rng.normal(size=(n, 6)).astype(np.float32))
+
+
+def stacked_rate(threads: int, n: int, epochs: int, batch: int) -> float:
+    """Model-windows per second of the six Table 5 DTCNs trained as one stack through Lightning."""
     import lightning.pytorch as pl
     import torch
 
@@ -88,9 +99,90 @@ def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
     from auvid.models.lightning import KeepBest, OneStepLoss, StackDataModule, StackModule
 
     torch.set_num_threads(threads)
-    rng = np.random.default_rng(0)
-    x = rng.normal(size=(n, 10, 10)).astype(np.float32)
-    y = rng.normal(size=(n, 6)).astype(np.float32)
+    x, y = synthetic(n)
+    torch.manual_seed(0)
+    cfgs = [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
+    module = StackModule([DTCN(c) for c in cfgs], [1e-3] * 6, [1e-4] * 6, OneStepLoss())
+    dm = StackDataModule((x, y), (x[:256], y[:256]), batch, 0)
+    trainer = pl.Trainer(max_epochs=epochs, accelerator="auto", devices=1, logger=False,
+                         enable_checkpointing=False, enable_progress_bar=False,
+                         enable_model_summary=False, num_sanity_val_steps=0,
+                         callbacks=[KeepBest(6, epochs)])
+    start = time.perf_counter()
+    trainer.fit(module, datamodule=dm)
+    return 6 * n * epochs / (time.perf_counter() - start)
+
+
+def conv_ceiling(threads: int, batch: int, repeat: int = 20) -> float:
+    """Model-windows per second if a training step were only the stack's TCN convolutions
+    (forward and backward, the shapes of the six Table 5 DTCNs, window 10): what no change outside
+    the convolutions can exceed."""
+    import torch
+    from torch.nn.functional import conv1d, pad
+
+    from auvid.models.dtcn import DTCN, DTCNBatch, DTCNConfig
+
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    net = DTCNBatch([DTCN(DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k)) for h, k in SIZES])
+    W, cfg, G = net.stacked(), net.cfg, 2 * net.M
+    k, L, C = cfg.kernel_size, 10, G * cfg.filters
+    x = torch.randn(batch, 10, L)
+    hs = {d: torch.randn(batch, C, L + (k - 1) * d, requires_grad=True)
+          for d in {2 ** b for b in range(cfg.blocks)}}
+
+    def step():
+        total = 0.0
+        for b in range(cfg.blocks):
+            d = 2 ** b
+            for j in range(cfg.conv_layers):
+                w = W[f"tcn{b}.{j}.w"]
+                if b == 0 and j == 0:  # the shared input, one convolution per direction
+                    total = total + sum(conv1d(pad(x, ((k - 1) * d, 0)), wi, dilation=d).sum()
+                                        for wi in w.chunk(2))
+                else:
+                    total = total + conv1d(hs[d], w, dilation=d, groups=G).sum()
+            if f"skip{b}.w" in W:
+                total = total + sum(conv1d(x, wi).sum() for wi in W[f"skip{b}.w"].chunk(2))
+        total.backward()
+
+    for _ in range(3):
+        step()
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        step()
+        times.append(time.perf_counter() - start)
+    return 6 * batch / float(np.median(times))
+
+
+def fit_ab(before: str, threads: int, n: int, epochs: int, batch: int, repeat: int) -> None:
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    trees = {"before": os.path.abspath(before), "after": here}
+    code = f"import train; print(train.stacked_rate({threads}, {n}, {epochs}, {batch}))"
+    got = {label: [] for label in trees}
+    for r in range(repeat):
+        for label, tree in (trees.items() if r % 2 == 0 else reversed(trees.items())):
+            env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
+            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(here, "benchmarks"),
+                                 env=env, capture_output=True, text=True, check=True).stdout
+            got[label].append(float(out.split()[-1]))
+            print(f"round {r + 1} {label:6s} ({tree}): {got[label][-1]:.0f} model-windows/s",
+                  flush=True)
+    b, a = (np.array(got[label]) for label in trees)
+    print(f"six stacked DTCNs through Lightning ({threads} threads, window 10, batch {batch}, {n} "
+          f"windows x {epochs} epochs), model-windows/s: median before {np.median(b):.0f}, after "
+          f"{np.median(a):.0f} (after / before {np.median(a) / np.median(b):.2f}; median of the "
+          f"rounds' ratios {np.median(a / b):.2f})")
+
+
+def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
+    import torch
+
+    from auvid.models.dtcn import DTCN, DTCNConfig
+
+    torch.set_num_threads(threads)
+    x, y = synthetic(n)
     cfgs = [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
 
     def plain_loop(cfg) -> float:
@@ -108,16 +200,8 @@ def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
 
     plain = plain_loop(DTCNConfig(n_inputs=10, window=10, neurons=32, keys=16))
     one_by_one = 6 / sum(1 / plain_loop(c) for c in cfgs)
-    torch.manual_seed(0)
-    module = StackModule([DTCN(c) for c in cfgs], [1e-3] * 6, [1e-4] * 6, OneStepLoss())
-    dm = StackDataModule((x, y), (x[:256], y[:256]), batch, 0)
-    trainer = pl.Trainer(max_epochs=epochs, accelerator="auto", devices=1, logger=False,
-                         enable_checkpointing=False, enable_progress_bar=False,
-                         enable_model_summary=False, num_sanity_val_steps=0,
-                         callbacks=[KeepBest(6, epochs)])
-    start = time.perf_counter()
-    trainer.fit(module, datamodule=dm)
-    stacked = 6 * n * epochs / (time.perf_counter() - start)
+    stacked = stacked_rate(threads, n, epochs, batch)
+    ceiling = conv_ceiling(threads, batch)
     gflops = sgemm_gflops()
     fpw = flops_per_window(DTCNConfig(n_inputs=10, window=10, neurons=32, keys=16))
     bound = gflops * 1e9 / fpw
@@ -128,6 +212,8 @@ def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
           f"{stacked / one_by_one:.2f})")
     print(f"bound: sgemm {gflops:.0f} GFLOP/s / {fpw / 1e6:.2f} MFLOP per window (forward + "
           f"backward) = {bound:.0f} windows/s; stacked Lightning = {stacked / bound:.2f} of it")
+    print(f"the stack's TCN convolutions alone (forward + backward, batch {batch}): "
+          f"{ceiling:.0f} model-windows/s; stacked Lightning = {stacked / ceiling:.2f} of that")
 
 
 def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None = None) -> None:
@@ -333,7 +419,8 @@ def stacks(study: str, epochs: int, trials: int, seed: int = 1) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("what", nargs="?", default="speed", choices=["speed", "inputs", "window",
-                                                                  "target", "stacks", "latency"])
+                                                                  "target", "stacks", "latency",
+                                                                  "fit"])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--windows-n", type=int, default=4096)
     ap.add_argument("--epochs", type=int, default=2)
@@ -353,6 +440,11 @@ def main() -> None:
         if not args.before:
             ap.error("latency needs --before PATH (a git worktree of the commit to compare with)")
         latency_ab(args.before, args.threads, args.sim_seconds, args.steps, args.repeat, args.models)
+        return
+    if args.what == "fit":
+        if not args.before:
+            ap.error("fit needs --before PATH (a git worktree of the commit to compare with)")
+        fit_ab(args.before, args.threads, args.windows_n, args.epochs, args.batch, args.repeat)
         return
     if args.what == "stacks":
         stacks(args.study, args.epochs, args.trials)
