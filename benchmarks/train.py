@@ -91,7 +91,8 @@ def synthetic(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def stacked_rate(threads: int, n: int, epochs: int, batch: int) -> float:
-    """Model-windows per second of the six Table 5 DTCNs trained as one stack through Lightning."""
+    """Model-windows per second of the six Table 5 DTCNs trained as one stack through Lightning,
+    after a short warm-up fit in the same process."""
     import lightning.pytorch as pl
     import torch
 
@@ -100,17 +101,22 @@ def stacked_rate(threads: int, n: int, epochs: int, batch: int) -> float:
 
     torch.set_num_threads(threads)
     x, y = synthetic(n)
-    torch.manual_seed(0)
     cfgs = [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
-    module = StackModule([DTCN(c) for c in cfgs], [1e-3] * 6, [1e-4] * 6, OneStepLoss())
-    dm = StackDataModule((x, y), (x[:256], y[:256]), batch, 0)
-    trainer = pl.Trainer(max_epochs=epochs, accelerator="auto", devices=1, logger=False,
-                         enable_checkpointing=False, enable_progress_bar=False,
-                         enable_model_summary=False, num_sanity_val_steps=0,
-                         callbacks=[KeepBest(6, epochs)])
-    start = time.perf_counter()
-    trainer.fit(module, datamodule=dm)
-    return 6 * n * epochs / (time.perf_counter() - start)
+
+    def fit(m: int, epochs: int) -> float:
+        torch.manual_seed(0)
+        module = StackModule([DTCN(c) for c in cfgs], [1e-3] * 6, [1e-4] * 6, OneStepLoss())
+        dm = StackDataModule((x[:m], y[:m]), (x[:256], y[:256]), batch, 0)
+        trainer = pl.Trainer(max_epochs=epochs, accelerator="auto", devices=1, logger=False,
+                             enable_checkpointing=False, enable_progress_bar=False,
+                             enable_model_summary=False, num_sanity_val_steps=0,
+                             callbacks=[KeepBest(6, epochs)])
+        start = time.perf_counter()
+        trainer.fit(module, datamodule=dm)
+        return time.perf_counter() - start
+
+    fit(2 * batch, 1)  # a process's first steps (imports, compiled kernels, primitive caches)
+    return 6 * n * epochs / fit(n, epochs)
 
 
 def conv_ceiling(threads: int, batch: int, repeat: int = 20) -> float:
