@@ -128,12 +128,10 @@ stages:
     deps:
       - ${paths.denoised}
       - src/auvid/__init__.py
-      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
-      - src/auvid/models/_kernels.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/features.py
       - src/auvid/models/lightning.py
@@ -194,7 +192,6 @@ stages:
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
-      - src/auvid/models/_kernels.py
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
@@ -247,7 +244,6 @@ stages:
       - src/auvid/evaluation/metrics.py
       - src/auvid/evaluation/run.py
       - src/auvid/evaluation/settings.py
-      - src/auvid/models/_kernels.py
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
@@ -344,7 +340,6 @@ stages:
       - src/auvid/control/study.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
-      - src/auvid/models/_kernels.py
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py

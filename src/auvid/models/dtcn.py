@@ -244,54 +244,33 @@ def stacked_forward(W: dict[str, torch.Tensor], cfg: DTCNConfig, M: int, x: torc
     return torch.einsum("bmd,md->bm", z, W["wh"]) + W["bh"]
 
 
-class _ReluDropout(torch.autograd.Function):
-    """``dropout(relu(h))`` on the CPU in one pass each way (``auvid.models._kernels``; torch
-    operators without numba). The mask comes from NumPy's PCG64 generator, seeded from torch's RNG
-    (so ``torch.manual_seed`` still fixes it): about 2.5 times faster than torch's Bernoulli draws.
-    Values and gradients are those of ``relu`` followed by inverted dropout (as
-    ``nn.functional.dropout``) with that mask."""
+class _CPUDropout(torch.autograd.Function):
+    """Inverted dropout (as ``nn.functional.dropout``) whose mask comes from NumPy's PCG64
+    generator, seeded from torch's RNG (so ``torch.manual_seed`` still fixes it): on the CPU
+    about 2.5 times faster than torch's Bernoulli draws, which were a tenth of a training step."""
 
     @staticmethod
-    def forward(ctx, h, p):
+    def forward(ctx, x, p):
         import numpy as np
 
-        from auvid._jit import HAVE_NUMBA
-        from auvid.models import _kernels
-
         seed = int(torch.randint(0, 2**62, (1,)).item())
-        u = np.random.default_rng(seed).random(h.shape, dtype=np.float32)
-        ctx.scale = scale = np.float32(1.0 / (1.0 - p))
-        if not HAVE_NUMBA:  # pragma: no cover - exercised only without numba
-            keep = torch.from_numpy(u >= p).logical_and_(h > 0)
-            ctx.save_for_backward(keep)
-            return torch.relu(h).mul(keep).mul_(float(scale))
-        out, keep = torch.empty(h.shape), np.empty(h.shape, np.bool_)
-        _kernels.relu_dropout_forward(h.detach().contiguous().numpy().reshape(-1), u.reshape(-1),
-                                      np.float32(p), scale, out.numpy().reshape(-1),
-                                      keep.reshape(-1))
-        ctx.save_for_backward(torch.from_numpy(keep))
-        return out
+        keep = torch.from_numpy(np.random.default_rng(seed).random(x.shape, dtype=np.float32) >= p)
+        ctx.save_for_backward(keep)
+        ctx.scale = 1.0 / (1.0 - p)
+        return x.mul(keep).mul_(ctx.scale)
 
     @staticmethod
     def backward(ctx, grad):
-        from auvid._jit import HAVE_NUMBA
-        from auvid.models import _kernels
-
         (keep,) = ctx.saved_tensors
-        if not HAVE_NUMBA:  # pragma: no cover
-            return grad.mul(keep).mul_(float(ctx.scale)), None
-        out = torch.empty(grad.shape)
-        _kernels.relu_dropout_backward(grad.contiguous().numpy().reshape(-1),
-                                       keep.numpy().reshape(-1), ctx.scale,
-                                       out.numpy().reshape(-1))
-        return out, None
+        return grad.mul(keep).mul_(ctx.scale), None
 
 
-def relu_dropout(h: torch.Tensor, p: float, training: bool) -> torch.Tensor:
-    """``dropout(relu(h), p)``: inverted dropout while training, ``relu`` alone otherwise."""
-    if training and 0.0 < p < 1.0 and h.device.type == "cpu":
-        return _ReluDropout.apply(h, p)
-    return nn.functional.dropout(torch.relu(h), p, training) if training else torch.relu(h)
+def dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
+    if not training or p == 0.0:
+        return x
+    if x.device.type == "cpu" and 0.0 < p < 1.0:
+        return _CPUDropout.apply(x, p)
+    return nn.functional.dropout(x, p, training)
 
 
 def _tcn_grouped(W, cfg: DTCNConfig, M: int, xc: torch.Tensor, training: bool) -> torch.Tensor:
@@ -307,20 +286,19 @@ def _tcn_grouped(W, cfg: DTCNConfig, M: int, xc: torch.Tensor, training: bool) -
         B, _, C, L = xc.shape
         h_prev = torch.cat([xc, xc.flip(-1)], dim=1).reshape(B, G * C, L)
 
-    def layer(h, w, bias, pad, d):  # causal: ``pad`` zeros in front
-        padded = (lambda x: nn.functional.pad(x, (pad, 0))) if pad else (lambda x: x)
+    def layer(h, w, bias, pad, d):
         if h is None:  # the shared input: one ordinary convolution per direction
-            return torch.cat([conv(padded(xi), wi, bi, dilation=d)
+            return torch.cat([conv(nn.functional.pad(xi, (pad, 0)), wi, bi, dilation=d)
                               for xi, wi, bi in zip(xs, w.chunk(2), bias.chunk(2), strict=True)],
                              dim=1)
-        return conv(padded(h), w, bias, dilation=d, groups=G)
+        return conv(nn.functional.pad(h, (pad, 0)), w, bias, dilation=d, groups=G)
 
     for b in range(cfg.blocks):
         d = 2 ** b
         h = h_prev
         for j in range(cfg.conv_layers):
             h = layer(h, W[f"tcn{b}.{j}.w"], W[f"tcn{b}.{j}.b"], (k - 1) * d, d)
-            h = relu_dropout(h, p, training)
+            h = dropout(torch.relu(h), p, training)
         if f"skip{b}.w" in W:
             res = layer(h_prev, W[f"skip{b}.w"], W[f"skip{b}.b"], 0, 1)
         elif h_prev is None:
