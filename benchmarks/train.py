@@ -55,6 +55,27 @@ SIZES = [(13, 3), (35, 10), (10, 2), (17, 24), (35, 14), (40, 3)]  # Table 5 (ne
 INPUTS = ["u", "v", "w", "p", "q", "r", "phi", "theta", "delta1", "delta2"]
 
 
+def table5_configs() -> list:
+    """The six Table 5 DTCN sizes over the benchmark's 10 inputs and window of 10."""
+    from auvid.models.dtcn import DTCNConfig
+
+    return [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
+
+
+def alternated(before: str, code: str, repeat: int, flip: bool):
+    """Run ``code`` in a fresh interpreter on each tree's library, ``repeat`` rounds (the
+    benchmark's own code from this tree); yield (round, label, tree, stdout). ``flip``: reverse
+    the order every other round."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    trees = [("before", os.path.abspath(before)), ("after", here)]
+    for r in range(repeat):
+        for label, tree in (reversed(trees) if flip and r % 2 else trees):
+            env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
+            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(here, "benchmarks"),
+                                 env=env, capture_output=True, text=True, check=True).stdout
+            yield r, label, tree, out
+
+
 def sgemm_gflops(seconds: float = 2.0) -> float:
     """Single-precision matrix-multiply rate of this machine (best of 2048^3 products)."""
     import torch
@@ -96,12 +117,12 @@ def stacked_rate(threads: int, n: int, epochs: int, batch: int) -> float:
     import lightning.pytorch as pl
     import torch
 
-    from auvid.models.dtcn import DTCN, DTCNConfig
+    from auvid.models.dtcn import DTCN
     from auvid.models.lightning import KeepBest, OneStepLoss, StackDataModule, StackModule
 
     torch.set_num_threads(threads)
     x, y = synthetic(n)
-    cfgs = [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
+    cfgs = table5_configs()
 
     def fit(m: int, epochs: int) -> float:
         torch.manual_seed(0)
@@ -126,11 +147,11 @@ def conv_ceiling(threads: int, batch: int, repeat: int = 20) -> float:
     import torch
     from torch.nn.functional import conv1d, pad
 
-    from auvid.models.dtcn import DTCN, DTCNBatch, DTCNConfig
+    from auvid.models.dtcn import DTCN, DTCNBatch
 
     torch.set_num_threads(threads)
     torch.manual_seed(0)
-    net = DTCNBatch([DTCN(DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k)) for h, k in SIZES])
+    net = DTCNBatch([DTCN(c) for c in table5_configs()])
     W, cfg, G = net.stacked(), net.cfg, 2 * net.M
     k, L, C = cfg.kernel_size, 10, G * cfg.filters
     x = torch.randn(batch, 10, L)
@@ -163,19 +184,13 @@ def conv_ceiling(threads: int, batch: int, repeat: int = 20) -> float:
 
 
 def fit_ab(before: str, threads: int, n: int, epochs: int, batch: int, repeat: int) -> None:
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    trees = {"before": os.path.abspath(before), "after": here}
     code = f"import train; print(train.stacked_rate({threads}, {n}, {epochs}, {batch}))"
-    got = {label: [] for label in trees}
-    for r in range(repeat):
-        for label, tree in (trees.items() if r % 2 == 0 else reversed(trees.items())):
-            env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
-            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(here, "benchmarks"),
-                                 env=env, capture_output=True, text=True, check=True).stdout
-            got[label].append(float(out.split()[-1]))
-            print(f"round {r + 1} {label:6s} ({tree}): {got[label][-1]:.0f} model-windows/s",
-                  flush=True)
-    b, a = (np.array(got[label]) for label in trees)
+    got = {"before": [], "after": []}
+    for r, label, tree, out in alternated(before, code, repeat, flip=True):
+        got[label].append(float(out.split()[-1]))
+        print(f"round {r + 1} {label:6s} ({tree}): {got[label][-1]:.0f} model-windows/s",
+              flush=True)
+    b, a = (np.array(got[label]) for label in ("before", "after"))
     print(f"six stacked DTCNs through Lightning ({threads} threads, window 10, batch {batch}, {n} "
           f"windows x {epochs} epochs), model-windows/s: median before {np.median(b):.0f}, after "
           f"{np.median(a):.0f} (after / before {np.median(a) / np.median(b):.2f}; median of the "
@@ -189,7 +204,7 @@ def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
 
     torch.set_num_threads(threads)
     x, y = synthetic(n)
-    cfgs = [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
+    cfgs = table5_configs()
 
     def plain_loop(cfg) -> float:
         torch.manual_seed(0)
@@ -230,7 +245,7 @@ def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None
 
     from auvid.data.schema import STATE
     from auvid.models.baselines import DTCNPredictor
-    from auvid.models.dtcn import DTCN, DTCNConfig
+    from auvid.models.dtcn import DTCN
     from auvid.models.ensemble import EnsemblePlant
     from auvid.models.features import Envelope, Scaler
 
@@ -248,8 +263,8 @@ def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None
               f"{[(m.cfg.neurons, m.cfg.keys) for m in models]}")
     else:
         models = []
-        for neurons, keys in SIZES:
-            m = DTCN(DTCNConfig(10, 10, neurons=neurons, keys=keys)).eval()
+        for cfg in table5_configs():
+            m = DTCN(cfg).eval()
             with torch.no_grad():
                 m.head.weight.mul_(1e-3)  # keep the random models' increments small
                 m.head.bias.zero_()
@@ -309,26 +324,21 @@ def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat
                models_dir: str | None = None) -> None:
     import re
 
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    trees = {"before": os.path.abspath(before), "after": here}
     pattern = {"step ms": r"\[numpy engine\] ensemble step .*?: ([0-9.]+) ms",
                "6-row step ms": r"\[numpy engine\] ensemble step .*?batch of 6 rows: ([0-9.]+) ms",
                "free run s": r"\[numpy engine\] free-running simulation .*?: ([0-9.]+) s"}
-    got = {(label, key): [] for label in trees for key in pattern}
+    labels = ("before", "after")
+    got = {(label, key): [] for label in labels for key in pattern}
     models = None if models_dir is None else os.path.abspath(models_dir)
     code = f"import train; train.latency({threads}, {sim_seconds}, {steps}, {models!r})"
-    for r in range(repeat):
-        for label, tree in trees.items():  # this benchmark's code on each tree's library
-            env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
-            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(here, "benchmarks"),
-                                 env=env, capture_output=True, text=True, check=True).stdout
-            values = {key: float(re.search(rx, out).group(1)) for key, rx in pattern.items()}
-            for key, v in values.items():
-                got[(label, key)].append(v)
-            print(f"round {r + 1} {label:6s} ({tree}): " +
-                  ", ".join(f"{key} {v:.3g}" for key, v in values.items()), flush=True)
+    for r, label, tree, out in alternated(before, code, repeat, flip=False):
+        values = {key: float(re.search(rx, out).group(1)) for key, rx in pattern.items()}
+        for key, v in values.items():
+            got[(label, key)].append(v)
+        print(f"round {r + 1} {label:6s} ({tree}): " +
+              ", ".join(f"{key} {v:.3g}" for key, v in values.items()), flush=True)
     for key in pattern:
-        b, a = (float(np.median(got[(label, key)])) for label in trees)
+        b, a = (float(np.median(got[(label, key)])) for label in labels)
         rounds = np.array(got[("after", key)]) / np.array(got[("before", key)])
         print(f"{key}: median before {b:.3g}, after {a:.3g} (after / before = {a / b:.2f}; "
               f"median of the rounds' ratios {np.median(rounds):.2f})")
