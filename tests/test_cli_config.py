@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
+from pathlib import Path
 
 import pytest
 import yaml
@@ -24,15 +24,13 @@ def test_help_lists_every_stage_without_heavy_imports(repo_root):
     assert "HEAVY []" in out
 
 
-def test_console_script_help_is_fast(repo_root):
-    exe = __import__("shutil").which("auvid")
-    if exe is None:
-        pytest.skip("console script not on PATH")
-    start = time.perf_counter()
+def test_console_script_help(repo_root):
+    """The installed script runs; its start-up time is measured by benchmarks/startup.py."""
+    exe = Path(sys.executable).with_name("auvid")  # the script installed with this interpreter
+    if not exe.exists():
+        pytest.skip(f"no console script next to {sys.executable}")
     proc = subprocess.run([exe, "--help"], capture_output=True, text=True, cwd=repo_root)
-    elapsed = time.perf_counter() - start
     assert proc.returncode == 0 and "denoise" in proc.stdout
-    assert elapsed < 5.0  # generous bound for a loaded CI machine; measured well under 1 s
 
 
 def test_parse_splits_overrides_and_subcommands():
