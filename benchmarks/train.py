@@ -219,12 +219,13 @@ def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
                 opt.step()
         return n * epochs / (time.perf_counter() - start)
 
-    plain = plain_loop(DTCNConfig(n_inputs=10, window=10, neurons=32, keys=16))
+    table2 = DTCNConfig(n_inputs=10, window=10, neurons=32, keys=16)  # the Table 2 size
+    plain = plain_loop(table2)
     one_by_one = 6 / sum(1 / plain_loop(c) for c in cfgs)
     stacked = stacked_rate(threads, n, epochs, batch)
     ceiling = conv_ceiling(threads, batch)
     gflops = sgemm_gflops()
-    fpw = flops_per_window(DTCNConfig(n_inputs=10, window=10, neurons=32, keys=16))
+    fpw = flops_per_window(table2)
     bound = gflops * 1e9 / fpw
     print(f"training throughput ({threads} torch threads, window 10, batch {batch}, {n} windows x "
           f"{epochs} epochs, model-windows/s): six DTCNs stacked through Lightning {stacked:.0f}; "
