@@ -9,16 +9,26 @@ stages:
     cmd: auvid simulate --params params.yaml paths.raw=data/raw paths.truth=data/truth
     deps:
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/figures.py
       - src/auvid/data/schema.py
+      - src/auvid/models/baselines.py
+      - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
+      - src/auvid/models/features.py
+      - src/auvid/models/maneuvering.py
+      - src/auvid/models/store.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/simulate.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/campaign.py
       - src/auvid/vehicle/kinematics.py
@@ -50,6 +60,7 @@ stages:
       # only together with the raw data, so the raw data stand for both
       - ${paths.raw}
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
@@ -64,11 +75,24 @@ stages:
       - src/auvid/denoise/sweep.py
       - src/auvid/denoise/thresholds.py
       - src/auvid/denoise/wavelet.py
+      - src/auvid/models/baselines.py
+      - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
+      - src/auvid/models/features.py
+      - src/auvid/models/maneuvering.py
+      - src/auvid/models/store.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/denoise.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
+      - src/auvid/vehicle/__init__.py
+      - src/auvid/vehicle/kinematics.py
+      - src/auvid/vehicle/model.py
+      - src/auvid/vehicle/plant.py
     params:
       - seed
       - denoise
@@ -93,13 +117,25 @@ stages:
     cmd: auvid benchmark-samplers --params params.yaml
     deps:
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
+      - src/auvid/data/__init__.py
+      - src/auvid/data/schema.py
+      - src/auvid/models/baselines.py
+      - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
+      - src/auvid/models/features.py
+      - src/auvid/models/maneuvering.py
+      - src/auvid/models/store.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/benchmark_samplers.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
       - src/auvid/tuning/__init__.py
       - src/auvid/tuning/comparison.py
       - src/auvid/tuning/dbo.py
@@ -107,6 +143,10 @@ stages:
       - src/auvid/tuning/functions.py
       - src/auvid/tuning/sampler.py
       - src/auvid/tuning/swarm.py
+      - src/auvid/vehicle/__init__.py
+      - src/auvid/vehicle/kinematics.py
+      - src/auvid/vehicle/model.py
+      - src/auvid/vehicle/plant.py
     params:
       - benchmark
     outs:
@@ -128,16 +168,23 @@ stages:
     deps:
       - ${paths.denoised}
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
+      - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/lightning.py
+      - src/auvid/models/maneuvering.py
       - src/auvid/models/rollout.py
       - src/auvid/models/settings.py
+      - src/auvid/models/store.py
       - src/auvid/models/training.py
+      - src/auvid/progress.py
       - src/auvid/reporting/__init__.py
       - src/auvid/reporting/paper.py
       - src/auvid/settings.py
@@ -145,6 +192,7 @@ stages:
       - src/auvid/stages/tune.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
       - src/auvid/tuning/__init__.py
       - src/auvid/tuning/dbo.py
       - src/auvid/tuning/figures.py
@@ -154,6 +202,10 @@ stages:
       - src/auvid/tuning/sampler.py
       - src/auvid/tuning/settings.py
       - src/auvid/tuning/study.py
+      - src/auvid/vehicle/__init__.py
+      - src/auvid/vehicle/kinematics.py
+      - src/auvid/vehicle/model.py
+      - src/auvid/vehicle/plant.py
     params:
       - seed
       - model
@@ -195,6 +247,7 @@ stages:
       - src/auvid/models/baselines.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/identify.py
       - src/auvid/models/lightning.py
@@ -203,15 +256,18 @@ stages:
       - src/auvid/models/settings.py
       - src/auvid/models/store.py
       - src/auvid/models/training.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/train.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/model.py
       - src/auvid/vehicle/params.py
+      - src/auvid/vehicle/plant.py
       - src/auvid/vehicle/vessel.py
     params:
       - seed
@@ -251,11 +307,14 @@ stages:
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
       - src/auvid/models/settings.py
+      - src/auvid/models/store.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/evaluate.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/maneuvers.py
@@ -288,6 +347,15 @@ stages:
       - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
+      - src/auvid/data/__init__.py
+      - src/auvid/data/schema.py
+      - src/auvid/models/baselines.py
+      - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
+      - src/auvid/models/features.py
+      - src/auvid/models/maneuvering.py
+      - src/auvid/models/store.py
       - src/auvid/planning/__init__.py
       - src/auvid/planning/bathymetry.py
       - src/auvid/planning/enc.py
@@ -299,11 +367,17 @@ stages:
       - src/auvid/planning/search.py
       - src/auvid/planning/settings.py
       - src/auvid/planning/wkb.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/plan.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
+      - src/auvid/vehicle/__init__.py
+      - src/auvid/vehicle/kinematics.py
+      - src/auvid/vehicle/model.py
+      - src/auvid/vehicle/plant.py
     params:
       - seed
       - plan
@@ -346,11 +420,14 @@ stages:
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/store.py
+      - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
       - src/auvid/stages/follow.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/maneuvers.py
@@ -388,10 +465,19 @@ stages:
       - ${paths.tables}
       - ${paths.figures}
       - src/auvid/__init__.py
+      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
+      - src/auvid/models/baselines.py
+      - src/auvid/models/dtcn.py
+      - src/auvid/models/engine.py
+      - src/auvid/models/ensemble.py
+      - src/auvid/models/features.py
+      - src/auvid/models/maneuvering.py
+      - src/auvid/models/store.py
+      - src/auvid/progress.py
       - src/auvid/reporting/__init__.py
       - src/auvid/reporting/claims.py
       - src/auvid/reporting/document.py
@@ -405,6 +491,11 @@ stages:
       - src/auvid/stages/report.py
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
+      - src/auvid/tracking/registry.py
+      - src/auvid/vehicle/__init__.py
+      - src/auvid/vehicle/kinematics.py
+      - src/auvid/vehicle/model.py
+      - src/auvid/vehicle/plant.py
     params:
       - report
     outs:

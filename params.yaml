@@ -2,6 +2,11 @@
 # `dvc repro` reads it; `dvc exp run -S key=value` regenerates it through DVC's Hydra composition.
 study_name: auvid
 seed: 0
+progress:
+  verbosity: normal
+  interval_s: 30
+  every_pct: 5
+  terminal: auto
 paths:
   raw: data/raw
   truth: data/truth

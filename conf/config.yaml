@@ -22,6 +22,14 @@ defaults:
 study_name: auvid
 seed: 0
 
+# What a stage says while it runs (auvid.progress); no result depends on it, nor any dvc.yaml stage.
+# `auvid <stage> --quiet` / `--verbose` and $AUVID_VERBOSITY override the verbosity.
+progress:
+  verbosity: normal   # quiet | normal | verbose (a line per model, study or run as it finishes)
+  interval_s: 30      # without a terminal: a plain progress line at least this often
+  every_pct: 5        # ... and each time another this many percent are done
+  terminal: auto      # auto (bars when standard error is a terminal) | always | never
+
 # Where every stage reads and writes; relative to the repository root.
 paths:
   raw: data/raw

@@ -34,10 +34,10 @@ def test_console_script_help(repo_root):
 
 
 def test_parse_splits_overrides_and_subcommands():
-    stage, sub, params, cfg, overrides = parse(["tune", "worker", "tune.sampler=dbo", "--params",
-                                                 "params.yaml"])
-    assert (stage, sub, params, cfg, overrides) == ("tune", ["worker"], "params.yaml", False,
-                                                    ["tune.sampler=dbo"])
+    stage, sub, params, cfg, overrides, verbosity = parse(
+        ["tune", "worker", "tune.sampler=dbo", "--params", "params.yaml"])
+    assert (stage, sub, params, cfg, overrides, verbosity) == (
+        "tune", ["worker"], "params.yaml", False, ["tune.sampler=dbo"], None)
 
 
 def test_unknown_stage_is_an_error(capsys):

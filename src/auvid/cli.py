@@ -24,7 +24,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "compose": ("compose", "compose conf/ with overrides into params.yaml (what dvc repro reads)"),
 }
 
-USAGE = """usage: auvid <stage> [--params FILE] [--cfg] [key=value | group=option ...]
+USAGE = """usage: auvid <stage> [--params FILE] [--cfg] [--quiet | --verbose] [key=value | group=option ...]
 
 Stages:
 {stages}
@@ -32,8 +32,12 @@ Stages:
 Options:
   --params FILE  use an already composed config (params.yaml, as dvc.yaml does) instead of conf/
   --cfg          print the composed config and exit
+  -q, --quiet    no progress lines: warnings, errors and the stage's summary line only (CI)
+  -v, --verbose  also a line per model, study or run as it finishes
   -h, --help     show this help
 
+Progress: bars in a terminal, a plain line every few percent or 30 s otherwise (conf/config.yaml
+`progress`; $AUVID_VERBOSITY=quiet|normal|verbose sets the verbosity of every stage `dvc repro` runs).
 Overrides use Hydra syntax, e.g. `auvid denoise denoise.alpha=3` or `auvid simulate study=smoke`.
 `auvid launch <stage> [sub] -m ...` runs a stage under Hydra's app runner, for Hydra launchers
 (joblib locally, submitit on SLURM), e.g. several `tune worker`s on one shared study.
@@ -54,14 +58,15 @@ class CliExit(Exception):
         self.text, self.code = text, code
 
 
-def parse(argv: list[str]) -> tuple[str, list[str], str | None, bool, list[str]]:
-    """Split argv into (stage, positional sub-commands, params file, print-cfg, overrides)."""
+def parse(argv: list[str]) -> tuple[str, list[str], str | None, bool, list[str], str | None]:
+    """Split argv into (stage, positional sub-commands, params file, print-cfg, overrides,
+    verbosity from ``--quiet`` / ``--verbose`` or None)."""
     if not argv or argv[0] in {"-h", "--help", "help"}:
         raise CliExit(usage(), 0)
     stage, rest = argv[0], argv[1:]
     if stage not in STAGES:
         raise CliExit(f"auvid: unknown stage {stage!r}\n\n{usage()}", 2)
-    params, print_cfg, overrides, subcommands = None, False, [], []
+    params, print_cfg, overrides, subcommands, verbosity = None, False, [], [], None
     it = iter(rest)
     for arg in it:
         if arg in {"-h", "--help"}:
@@ -74,11 +79,17 @@ def parse(argv: list[str]) -> tuple[str, list[str], str | None, bool, list[str]]
             params = arg.split("=", 1)[1]
         elif arg == "--cfg":
             print_cfg = True
+        elif arg in {"-q", "--quiet"}:
+            verbosity = "quiet"
+        elif arg in {"-v", "--verbose"}:
+            verbosity = "verbose"
+        elif arg.startswith("-") and "=" not in arg:
+            raise CliExit(f"auvid: unknown option {arg!r}\n\n{usage()}", 2)
         elif "=" in arg or arg.startswith(("~", "+")):
             overrides.append(arg)
         else:
             subcommands.append(arg)
-    return stage, subcommands, params, print_cfg, overrides
+    return stage, subcommands, params, print_cfg, overrides, verbosity
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,23 +99,26 @@ def main(argv: list[str] | None = None) -> int:
 
         return launch_main(argv[1:], STAGES)
     try:
-        stage, subcommands, params, print_cfg, overrides = parse(argv)
+        stage, subcommands, params, print_cfg, overrides, verbosity = parse(argv)
     except CliExit as exc:
         print(exc.text, file=sys.stdout if exc.code == 0 else sys.stderr)
         return exc.code
 
     import importlib
 
+    from auvid import progress
     from auvid.config import ConfigError, compose, load_params, to_yaml
 
     try:
         cfg = load_params(params, overrides) if params else compose(overrides)
-    except ConfigError as exc:
+        progress.configure_from(cfg, verbosity)
+    except (ConfigError, ValueError) as exc:
         print(f"auvid {stage}: {exc}", file=sys.stderr)
         return 2
     if print_cfg:
         print(to_yaml(cfg))
         return 0
+    _one_line_warnings(stage)
     module = importlib.import_module(f"auvid.stages.{STAGES[stage][0]}")
     try:
         module.run(cfg, *subcommands)
@@ -115,6 +129,18 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         raise
     return 0
+
+
+def _one_line_warnings(stage: str) -> None:
+    """Warnings as one line naming the stage (``auvid train: warning: ...``), not Python's two
+    lines of file, line number and source."""
+    import warnings
+
+    def fmt(message, category, filename, lineno, line=None) -> str:
+        kind = "" if category is UserWarning else f" ({category.__name__})"
+        return f"auvid {stage}: warning{kind}: {message}\n"
+
+    warnings.formatwarning = fmt
 
 
 def _debug() -> bool:

@@ -41,6 +41,7 @@ SCHEMAS: dict[str, str | None] = {
     "study": "auvid.config:StudySettings",
     "paths": "auvid.config:PathSettings",
     "tracking": "auvid.tracking:TrackingSettings",
+    "progress": "auvid.progress:ProgressSettings",
     "maneuvers": "auvid.vehicle.settings:ManeuversSettings",
     "simulate": "auvid.vehicle.settings:SimulateSettings",
     "denoise": "auvid.denoise.settings:DenoiseSettings",

@@ -71,6 +71,20 @@ def test_train_then_evaluate_two_seeds(study):
     versions = client.search_model_versions(f"name = '{name}'")
     assert sorted((v.tags["method"], v.tags["seed"]) for v in versions) == [
         (m, s) for m in DTCNS for s in ("0", "1")]
+    # each epoch's per-model losses went to the stage's run as they happened: before the
+    # per-model runs that are logged once training is over
+    exp = client.get_experiment_by_name(str(cfg.study_name))
+    runs = client.search_runs([exp.experiment_id], "tags.stage = 'train'")
+    stage = [r for r in runs if "mlflow.parentRunId" not in r.data.tags][0]
+    first_child = min(r.info.start_time for r in runs if "mlflow.parentRunId" in r.data.tags)
+    for method in DTCNS:
+        for seed in (0, 1):
+            for d in DOFS:
+                for kind in ("val_loss", "train_loss"):
+                    key = f"{kind}.{method.replace('+', '_')}.s{seed}.{d}"
+                    hist = client.get_metric_history(stage.info.run_id, key)
+                    assert [m.step for m in hist] == [0], key  # one epoch
+                    assert np.isfinite(hist[0].value) and hist[0].timestamp <= first_child
     # the plant of seed 1 loads without MLflow (files only) and steps a batch
     plant = load_ensemble(models, "dtcn", seed=1)
     for m, d in zip(plant.predictor.models, DOFS, strict=True):

@@ -144,13 +144,14 @@ def is_batched(plant) -> bool:
 
 
 def follow_route(plant, waypoints, state0, currents_ned, los: LOSParams, autopilot: Autopilot,
-                 time_limit_s: float) -> list[FollowRun]:
+                 time_limit_s: float, on_second=None) -> list[FollowRun]:
     """Follow ``waypoints`` from ``state0`` ((12,) or (B, 12)) once per current ((B, 3) m/s NED).
 
     Batched plants run all currents at once. A member whose state the plant refuses (the rows it
     names in ``diverged_rows``) or that turns non-finite or near the Euler singularity stops there
     as "diverged"; the plant drops its row (``keep``) and the others go on in the same batch. A
-    plant without ``keep`` stops every member still sailing.
+    plant without ``keep`` stops every member still sailing. ``on_second(t_s, sailing)`` is told
+    each simulated second the time reached and how many members still sail (progress).
     """
     wp = check_route(waypoints)
     currents = np.atleast_2d(np.asarray(currents_ned, dtype=float))
@@ -162,14 +163,16 @@ def follow_route(plant, waypoints, state0, currents_ned, los: LOSParams, autopil
     def run_group(idx: np.ndarray) -> list[FollowRun]:
         if hasattr(plant, "select_rows"):  # a plant of several ensembles: which rows now
             plant.select_rows(idx)
-        return _simulate(plant, wp, states0[idx], currents[idx], los, autopilot, time_limit_s)
+        return _simulate(plant, wp, states0[idx], currents[idx], los, autopilot, time_limit_s,
+                         on_second)
 
     if is_batched(plant):
         return run_group(np.arange(len(currents)))
     return [r for i in range(len(currents)) for r in run_group(np.array([i]))]
 
 
-def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s) -> list[FollowRun]:
+def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s,
+              on_second=None) -> list[FollowRun]:
     batch = len(states0)
     batched = is_batched(plant)
     dt = float(plant.dt)
@@ -193,6 +196,7 @@ def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s) -> lis
     message = [""] * batch
     active = np.ones(batch, dtype=bool)
     alive = np.arange(batch)  # row i of the plant's batch is member alive[i]
+    per_second = max(1, int(round(1.0 / dt)))
 
     def stop(members, k: int, why: str) -> None:
         for i in members:
@@ -232,6 +236,8 @@ def _simulate(plant, wp, states0, currents, los, autopilot, time_limit_s) -> lis
                           f"(acceptance radius {los.acceptance_radius_m} m) at t = {k * dt:.1f} s")
         if not active.any() or k == n_max:
             break
+        if on_second is not None and k % per_second == 0:
+            on_second(k * dt, int(active.sum()))
         go_on = True
         while go_on:
             rudders = rec_rud[k][alive]

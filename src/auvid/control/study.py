@@ -10,6 +10,7 @@ through every current, with the vehicle's limits checked first.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from dataclasses import dataclass, field
@@ -178,8 +179,9 @@ def sail(route: Route, physics, members: list[tuple], models, follow: FollowSett
         los = dataclasses.replace(follow.los, integral=GUIDANCE[gname])
         if "physics" in follow.plants and gname in follow.guidance_of("physics"):
             start = time.perf_counter()
-            runs = follow_route(physics, route.waypoints, setup.state0, currents, los,
-                                setup.autopilot, setup.time_limit_s)
+            with _sailing(f"physics plant, {gname} guidance", C, setup) as on_second:
+                runs = follow_route(physics, route.waypoints, setup.state0, currents, los,
+                                    setup.autopilot, setup.time_limit_s, on_second)
             _record(study, ("physics", gname, None), runs, time.perf_counter() - start, log)
         sailing = [m for m in members if gname in follow.guidance_of(m[0])]
         if not sailing:
@@ -187,12 +189,26 @@ def sail(route: Route, physics, members: list[tuple], models, follow: FollowSett
         plant = learned_plant(models, sailing, follow.num_threads)
         plant.predictor.set_groups(np.repeat(np.arange(len(sailing)), C))
         start = time.perf_counter()
-        runs = follow_route(plant, route.waypoints, setup.state0, np.tile(currents, (len(sailing), 1)),
-                            los, setup.autopilot, setup.time_limit_s)
+        with _sailing(f"{len(sailing)} learned ensembles, {gname} guidance", len(sailing) * C,
+                      setup) as on_second:
+            runs = follow_route(plant, route.waypoints, setup.state0,
+                                np.tile(currents, (len(sailing), 1)), los, setup.autopilot,
+                                setup.time_limit_s, on_second)
         wall = time.perf_counter() - start
         for k, (pname, _method, seed) in enumerate(sailing):
             _record(study, (pname, gname, seed), runs[k * C:(k + 1) * C], wall, log)
     return study
+
+
+@contextlib.contextmanager
+def _sailing(what: str, runs: int, setup: Setup):
+    """A progress bar over the simulated seconds of one batch (up to its time limit: the batch
+    ends earlier once every run has reached the goal); yields ``follow_route``'s ``on_second``."""
+    from auvid.progress import Progress
+
+    with Progress("follow", f"{what} ({runs} runs), simulated s", setup.time_limit_s,
+                  unit="sim s") as bar:
+        yield lambda t, sailing: bar.set(t, note=f"{sailing} of {runs} sailing")
 
 
 def _record(study: FollowStudy, key: tuple, runs: list[FollowRun], wall: float, log) -> None:

@@ -48,9 +48,12 @@ def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str]):
     """Predictions of every (method, seed) on every test: {(method, seed): {test: Prediction}}.
     ``predictors``: {(method, seed): (predictor, envelope)}."""
     from auvid.models.ensemble import EnsemblePlant
+    from auvid.progress import Progress
 
     out: dict[tuple, dict[str, Prediction]] = {}
     names = list(tables)
+    bar = Progress("evaluate", f"models over {len(names)} validation tests", len(predictors),
+                   unit="model")
     for (method, seed), (pred, envelope) in predictors.items():
         preds = {n: Prediction(method, n, seed) for n in names}
         out[(method, seed)] = preds
@@ -69,6 +72,8 @@ def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str]):
                 p.free, p.stop_step, p.stop_reason = run.trajectories[i], run.stop_step[i], \
                     run.stop_reason[i]
                 p.rudder_excess_deg = run.rudder_excess_deg[i]
+        bar.update(1, note=f"{method}" + ("" if seed is None else f" s{seed}"))
+    bar.close()
     return out
 
 

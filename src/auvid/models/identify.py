@@ -28,7 +28,15 @@ from pathlib import Path
 import numpy as np
 
 from auvid.models.settings import HPARAMS, ModelSettings, TrainSettings, check_hparams
-from auvid.models.training import FitSettings, ModelSpec, TrainingData, fit, prepare
+from auvid.models.training import (
+    EpochCallback,
+    FitSettings,
+    ModelSpec,
+    TrainingData,
+    fit,
+    max_epochs,
+    prepare,
+)
 
 MANIFEST = "manifest.json"
 MIRROR = "+mirror"
@@ -71,22 +79,48 @@ def read_tuned(path: Path, seeds, dofs: list[str]) -> dict[int, dict[str, dict]]
     return out
 
 
+class Monitor:
+    """What ``identify`` tells as it goes (this base ignores it; the train stage shows progress
+    and logs live to MLflow): the planned work, then each DTCN ensemble and baseline fit."""
+
+    def start(self, fits: int, epochs_per_fit: int, baselines: int) -> None:
+        """``fits`` DTCN ensembles of up to ``epochs_per_fit`` epochs, then ``baselines`` fits."""
+
+    def fit_started(self, method: str, seed: int, dofs: list[str]) -> EpochCallback | None:
+        """A DTCN ensemble starts; the callback returned (if any) is told each of its epochs."""
+        return None
+
+    def fit_done(self, method: str, seed: int, results: list) -> None:
+        """A DTCN ensemble is trained (its ``FitResult`` per DOF)."""
+
+    def baseline_done(self, kind: str, seed: int | None) -> None:
+        """A baseline is fitted (``seed`` None for those fitted once)."""
+
+
 def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, staging: Path,
-             data_hash: str, physics=None) -> Identified:
+             data_hash: str, physics=None, monitor: Monitor | None = None) -> Identified:
     """Train every method on every seed into ``staging`` (see the module docstring).
 
     ``tuned``: ``read_tuned``'s values or None (no DBO-DTCN); ``physics``: what the mechanistic
     baseline is fitted with, by the vessel's family: a ``VehicleParams`` (``fossen6dof``: the
     least-squares Fossen model) or a ``Vessel`` of family ``maneuvering`` (the ship's manoeuvring
-    model, ``auvid.models.maneuvering``); None: that baseline is skipped."""
+    model, ``auvid.models.maneuvering``); None: that baseline is skipped. ``monitor`` is told
+    the progress."""
 
     from auvid.models import store
 
     t0 = time.perf_counter()
     staging = Path(staging)
     out = Identified()
+    monitor = monitor or Monitor()
     methods = ["dtcn"] + (["dbo-dtcn"] if tuned is not None else [])
     mirror_methods = [m for m in methods if m in train.mirror]
+    n_seeds = len(train.seeds)
+    n_base = sum(n_seeds for k in ("arx", "svr", "rf") if k in train.baselines) + \
+        int("persistence" in train.baselines) + \
+        int("mechanistic" in train.baselines and physics is not None)
+    monitor.start((len(methods) + len(mirror_methods)) * n_seeds,
+                  max_epochs(FitSettings.from_train(train, 0)), n_base)
     for suffix, mirror, group in [("", False, methods)] + (
             [(MIRROR, True, mirror_methods)] if mirror_methods else []):
         data = prepare(folder, model, train, mirror=mirror)
@@ -97,7 +131,9 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
                 specs = [ModelSpec(d, model.default_hparams() if method == "dtcn" else
                                    tuned.get(int(seed), {}).get(d, model.default_hparams()),
                                    int(seed)) for d in data.dofs]
-                results = fit(specs, data, model, FitSettings.from_train(train, int(seed)))
+                on_epoch = monitor.fit_started(name, int(seed), list(data.dofs))
+                results = fit(specs, data, model, FitSettings.from_train(train, int(seed)),
+                              on_epoch)
                 bad = [f"{name}/{r.dof}" for r in results if r.diverged]
                 if bad:
                     from auvid.models.lightning import TrainingDiverged
@@ -106,6 +142,7 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
                 out.results[(name, int(seed))] = results
                 for r in results:
                     store.save_dtcn(staging / name / f"s{seed}" / r.dof, r, data, name, data_hash)
+                monitor.fit_done(name, int(seed), results)
         for base in group:
             out.methods[base + suffix] = {
                 "kind": "dtcn", "seeds": [int(s) for s in train.seeds], "data": suffix or "plain",
@@ -114,7 +151,7 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
                 "tuned": base == "dbo-dtcn",
                 "source": "conf/model" if base == "dtcn" else "tuned hyperparameters"}
     plain = out.data["plain"]
-    _baselines(out, plain, train, staging, physics)
+    _baselines(out, plain, train, staging, physics, monitor)
     store.write_manifest(staging, plain, out.methods, data_hash, seeds=list(train.seeds),
                          datasets={k: {"scaler": v.scaler.to_dict(), "envelope": v.envelope.to_dict()}
                                    for k, v in out.data.items()})
@@ -124,7 +161,7 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
 
 
 def _baselines(out: Identified, data: TrainingData, train: TrainSettings, staging: Path,
-               physics) -> None:
+               physics, monitor: Monitor) -> None:
     from auvid.models import baselines, store
 
     fitw = data.fit_windows
@@ -140,6 +177,7 @@ def _baselines(out: Identified, data: TrainingData, train: TrainSettings, stagin
             for d in data.dofs:
                 store.save_joblib(staging / kind / f"s{seed}" / f"{d}.joblib", reg.regressors[d])
             out.results[(kind, int(seed))] = (reg, time.perf_counter() - start)
+            monitor.baseline_done(kind, int(seed))
         out.methods[kind] = {"kind": "window", "history": history, "seeds": list(train.seeds),
                              "data": "plain"}
     if "mechanistic" in train.baselines and physics is not None:
@@ -150,9 +188,11 @@ def _baselines(out: Identified, data: TrainingData, train: TrainSettings, stagin
             out.results[("mechanistic", 0)] = (mech, 0.0)
             out.methods["mechanistic"] = {"kind": "mechanistic", "family": family, "seeds": None,
                                           "data": "plain"}
+        monitor.baseline_done("mechanistic", None)
     if "persistence" in train.baselines:
         out.results[("persistence", 0)] = (baselines.Persistence(data.dofs), 0.0)
         out.methods["persistence"] = {"kind": "persistence", "seeds": None, "data": "plain"}
+        monitor.baseline_done("persistence", None)
 
 
 def _fit_maneuvering(data: TrainingData, train: TrainSettings, staging: Path, vessel):

@@ -103,6 +103,8 @@ class StackModule(pl.LightningModule):
         self.diverged = np.zeros(len(self.net), bool)  # models whose training loss went NaN/inf
         self._val_sum: torch.Tensor | None = None
         self._val_n = 0
+        self._train_sum: torch.Tensor | None = None
+        self._train_n = 0
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
@@ -116,9 +118,22 @@ class StackModule(pl.LightningModule):
                 raise TrainingDiverged(f"the training loss of every model is NaN/inf at epoch "
                                        f"{self.current_epoch} (lr={self.lrs})")
         loss = per[finite].sum()
+        n = len(batch[0])
+        self._train_sum = per.detach() * n if self._train_sum is None else \
+            self._train_sum + per.detach() * n
+        self._train_n += n
         self.log("train_loss", loss / len(per), on_step=False, on_epoch=True,
                  batch_size=len(batch[0]))
         return loss
+
+    def on_train_epoch_start(self):
+        self._train_sum, self._train_n = None, 0
+
+    def train_losses(self) -> np.ndarray | None:
+        """Per model, the mean training loss of the epoch so far (None before its first batch)."""
+        if self._train_sum is None:
+            return None
+        return (self._train_sum / max(self._train_n, 1)).cpu().numpy().astype(float)
 
     def on_validation_epoch_start(self):
         self._val_sum, self._val_n = None, 0
@@ -136,6 +151,19 @@ class StackModule(pl.LightningModule):
 
     def configure_optimizers(self):
         return self.net.optimizer(self.lrs, self.weight_decays)
+
+
+class EpochHook(pl.Callback):
+    """After each validation (and after ``KeepBest``, listed before it): ``fn(epoch, val_losses,
+    train_losses)``, per-model arrays of the epoch just ended; for progress and live logging."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def on_validation_end(self, trainer, pl_module):
+        if trainer.sanity_checking or pl_module.val_losses is None:
+            return
+        self.fn(int(trainer.current_epoch), pl_module.val_losses.copy(), pl_module.train_losses())
 
 
 class KeepBest(pl.Callback):

@@ -6,18 +6,21 @@ import json
 from pathlib import Path
 
 MANIFEST = "manifest.json"
+WEIGHTS = "weights.pt"
+INFO = "model.json"
 
 
 def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
     """``weights.pt`` and ``model.json`` (settings, hyperparameters, epoch selection). No timings:
     the same training gives the same bytes, so ``dvc repro`` does not rerun the stages after
     ``train`` when a rerun reproduces its models (the wall times are in ``train_summary.csv``)."""
-    import torch
+    write_weights(folder, result.model, dtcn_info(result, data, method, data_hash))
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    torch.save(result.model.state_dict(), folder / "weights.pt")
-    info = {"method": method, "dof": result.dof, "seed": result.spec.seed,
+
+def dtcn_info(result, data, method: str, data_hash: str) -> dict:
+    """What ``model.json`` says of a trained DTCN: its config (rebuilt by
+    ``auvid.models.ensemble.load_dtcn``), hyperparameters, epoch selection and inputs."""
+    return {"method": method, "dof": result.dof, "seed": result.spec.seed,
             "config": result.model.cfg.to_dict(), "hparams": result.hparams,
             "val_rmse": result.val_rmse, "epochs": result.epochs, "best_epoch": result.best_epoch,
             "selection": result.selection, "history_val_loss": result.history,
@@ -26,7 +29,17 @@ def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
             "simulation": {"mode": result.simulation_mode, "epochs": result.simulation_epochs,
                            "kept": result.simulation_kept,
                            "history_rmse": result.simulation_history}}
-    (folder / "model.json").write_text(json.dumps(info, indent=2))
+
+
+def write_weights(folder: Path, model, info: dict) -> None:
+    """A torch module as ``weights.pt`` (its state dict: tensors only, so that it loads with
+    ``torch.load(..., weights_only=True)``, which runs no code) and ``model.json`` (``info``)."""
+    import torch
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    torch.save(model.state_dict(), folder / WEIGHTS)
+    (folder / INFO).write_text(json.dumps(info, indent=2))
 
 
 def save_joblib(path: Path, obj) -> None:

@@ -10,10 +10,9 @@ model's best early-stopping weights, with their one-step and multi-step errors.
 from __future__ import annotations
 
 import logging
-import os
-import sys
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -269,8 +268,19 @@ def model_config(model: ModelSettings, n_inputs: int, hparams: dict):
                       keys=int(hparams["keys"]))
 
 
-def progress_bar_wanted() -> bool:
-    return sys.stdout.isatty() and not os.environ.get("CI")
+@dataclass(frozen=True)
+class EpochEvent:
+    """One epoch of a stacked training, as told to ``fit``'s ``on_epoch``: its phase
+    (``one_step`` or ``simulation``), its number counted over both phases (from 0), and per model
+    of the stack the early-stopping loss and the mean training loss (scaled)."""
+
+    phase: str
+    epoch: int
+    val_loss: np.ndarray
+    train_loss: np.ndarray | None
+
+
+EpochCallback = Callable[[EpochEvent], None]
 
 
 @dataclass
@@ -293,24 +303,30 @@ class Stack:
 
 
 def fit(specs: list[ModelSpec], data: TrainingData, model: ModelSettings,
-        settings: FitSettings) -> list[FitResult]:
+        settings: FitSettings, on_epoch: EpochCallback | None = None) -> list[FitResult]:
     """Train the models of ``specs`` as one stacked network (see the module docstring).
 
     One-step training on the scaled targets (the paper's, ``fit_one_step``), then, when
     ``settings.simulation.mode`` is not none, multiple-shooting training on H-step rollouts
-    (``fit_simulation``)."""
+    (``fit_simulation``). ``on_epoch`` is told every epoch of both (progress, live logging)."""
     if not specs:
         return []
     if settings.simulation.mode == "ensemble":
         _ensemble_groups(specs, data)  # refused before any training
-    stack = fit_one_step(specs, data, model, settings)
+    stack = fit_one_step(specs, data, model, settings, on_epoch)
     if settings.simulation.mode != "none":
-        fit_simulation(stack, data, settings.simulation, settings)
+        fit_simulation(stack, data, settings.simulation, settings, on_epoch)
     return stack.finish()
 
 
+def max_epochs(settings: FitSettings) -> int:
+    """The most epochs ``fit`` can run with ``settings`` (one-step and simulation phases)."""
+    sim = settings.simulation
+    return int(settings.epochs) + (int(sim.epochs) if sim.mode != "none" else 0)
+
+
 def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSettings,
-                 settings: FitSettings) -> Stack:
+                 settings: FitSettings, on_epoch: EpochCallback | None = None) -> Stack:
     """The paper's training: Adam on the one-step error of the scaled targets, each model's best
     early-stopping epoch kept (best by ``settings.select``)."""
     import torch
@@ -337,7 +353,7 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
     dm = StackDataModule((data.x_fit, data.y_fit[:, cols]), es, settings.batch_size,
                          settings.seed, es_batch_size=1024 if val_loss is None else 256)
     keep = KeepBest(len(specs), settings.patience)
-    wall, epochs = _run(module, dm, settings.epochs, keep)
+    wall, epochs = _run(module, dm, settings.epochs, keep, _phase(on_epoch, "one_step", 0))
     keep.restore(module.net)
     windows = len(data.x_fit) * max(epochs, 1) * len(specs)
     y_std = np.array([data.scaler.y_std[c] for c in cols])
@@ -387,7 +403,7 @@ def _ensemble_groups(specs: list[ModelSpec], data: TrainingData) -> list[int]:
 
 
 def fit_simulation(stack: Stack, data: TrainingData, sim: SimulationTraining,
-                   settings: FitSettings) -> None:
+                   settings: FitSettings, on_epoch: EpochCallback | None = None) -> None:
     """Multiple-shooting training after the one-step epochs, at ``lr x sim.lr_factor``; per model,
     kept only where it lowers that model's multi-step early-stopping loss. ``ensemble`` mode needs
     the stack to be whole ensembles (every modelled DOF once, in DOF order)."""
@@ -419,7 +435,8 @@ def fit_simulation(stack: Stack, data: TrainingData, sim: SimulationTraining,
     dm = StackDataModule((seg_fit,), (seg_es,), sim.batch_size, settings.seed + 1,
                          es_batch_size=256)
     keep = KeepBest(len(specs), sim.patience)
-    wall, epochs = _run(fine, dm, sim.epochs, keep)
+    wall, epochs = _run(fine, dm, sim.epochs, keep,
+                        _phase(on_epoch, "simulation", int(settings.epochs)))
     stack.diverged |= fine.diverged
     for i, r in enumerate(results):
         r.simulation_mode, r.simulation_epochs = sim.mode, epochs
@@ -435,9 +452,20 @@ def fit_simulation(stack: Stack, data: TrainingData, sim: SimulationTraining,
         r.val_rmse = float(e)
 
 
-def _run(module, dm, epochs: int, keep) -> tuple[float, int]:
-    """Fit ``module`` for up to ``epochs`` with ``keep`` watching; (wall seconds, epochs run)."""
+def _phase(on_epoch: EpochCallback | None, phase: str, offset: int):
+    """``on_epoch`` as the ``fn(epoch, val, train)`` of one phase's ``EpochHook``; epochs count
+    on from ``offset`` (the simulation phase's first epoch follows the one-step epochs)."""
+    if on_epoch is None:
+        return None
+    return lambda epoch, val, train: on_epoch(EpochEvent(phase, offset + epoch, val, train))
+
+
+def _run(module, dm, epochs: int, keep, on_epoch=None) -> tuple[float, int]:
+    """Fit ``module`` for up to ``epochs`` with ``keep`` watching (and ``on_epoch(epoch, val,
+    train)`` told after it each epoch); (wall seconds, epochs run)."""
     import lightning.pytorch as pl
+
+    from auvid.models.lightning import EpochHook
 
     logging.getLogger("lightning.pytorch").setLevel(logging.WARNING)
     logging.getLogger("lightning.fabric").setLevel(logging.WARNING)
@@ -446,8 +474,9 @@ def _run(module, dm, epochs: int, keep) -> tuple[float, int]:
     warnings.filterwarnings("ignore", message=".*is an instance of.*Batches.*")
     warnings.filterwarnings("ignore", message=".*LeafSpec.*")  # lightning 2.6 on torch 2.13
     trainer = pl.Trainer(max_epochs=epochs, accelerator="auto", devices=1, logger=False,
-                         callbacks=[keep], enable_checkpointing=False,
-                         enable_progress_bar=progress_bar_wanted(), enable_model_summary=False,
+                         callbacks=[keep] + ([EpochHook(on_epoch)] if on_epoch else []),
+                         enable_checkpointing=False,
+                         enable_progress_bar=False, enable_model_summary=False,
                          num_sanity_val_steps=0, deterministic="warn")
     start = time.perf_counter()
     trainer.fit(module, datamodule=dm)
@@ -464,5 +493,5 @@ def one_step_rmse(models: list, dofs: list[str], data: TrainingData) -> dict[str
 
 
 __all__ = ["NU", "TrainingData", "ModelSpec", "FitSettings", "FitResult", "Stack", "prepare", "fit",
-           "fit_one_step", "fit_simulation",
+           "fit_one_step", "fit_simulation", "EpochEvent", "max_epochs",
            "dataset_folder", "mirrored", "model_config", "one_step_rmse"]

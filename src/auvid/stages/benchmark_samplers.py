@@ -6,7 +6,6 @@ convergence figures under reports/figures/benchmark/."""
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -14,10 +13,10 @@ from auvid.config import ConfigError
 
 
 def run(cfg, *subcommands: str) -> None:
-    from auvid import tracking
+    from auvid import progress, tracking
     from auvid.artifacts import save_figure, write_csv, write_json
     from auvid.settings import from_section
-    from auvid.tuning.comparison import BenchmarkSettings, rank_table, run_grid, summarise
+    from auvid.tuning.comparison import BenchmarkSettings, jobs, rank_table, run_grid, summarise
     from auvid.tuning.figures import convergence_grid
 
     if subcommands:
@@ -27,15 +26,11 @@ def run(cfg, *subcommands: str) -> None:
         switched_off(cfg)
         return
     start = time.perf_counter()
-    quiet = os.environ.get("CI") is not None
-
-    def progress(done, total, elapsed):
-        if not quiet:
-            print(f"  {done}/{total} runs, {elapsed:.0f} s", flush=True)
-
     with tracking.stage_run(cfg, "benchmark-samplers"):
         tracking.log_config(cfg, ["benchmark"])
-        results = run_grid(settings, progress)
+        with progress.Progress("benchmark-samplers", "optimiser runs", len(jobs(settings)),
+                               unit="run") as bar:
+            results = run_grid(settings, lambda done, total: bar.set(done))
         table = summarise(results)
         table["note"] = [f"reduced: {settings.reduced[o].describe()}" if o in settings.reduced
                          else "" for o in table["optimiser"]]
@@ -58,9 +53,9 @@ def run(cfg, *subcommands: str) -> None:
         tracking.log_metrics({f"{k}.{r.optimiser}_d{r.dim}": float(r[k]) for _, r in ranks.iterrows()
                               for k in ("rank_plain", "rank_shifted-rotated") if k in ranks
                               and r[k] == r[k]})
-    print(ranks.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
-    print(f"[benchmark-samplers] {len(results)} runs; wrote {', '.join(map(str, csvs))}, "
-          f"{metrics_path} and {len(figs)} figures under {figures} in {wall:.0f} s")
+    progress.say(ranks.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    progress.summary("benchmark-samplers", f"{len(results)} runs; wrote {', '.join(map(str, csvs))}, "
+                     f"{metrics_path} and {len(figs)} figures under {figures}", start)
 
 
 def switched_off(cfg) -> None:
@@ -77,4 +72,6 @@ def switched_off(cfg) -> None:
                                    tables / "sampler_benchmark_ranks.csv",
                                    Path(paths.metrics) / "sampler_benchmark.json"],
                        dirs=[Path(paths.figures) / "benchmark"])
-    print(f"[benchmark-samplers] {why}; wrote placeholders of its outputs")
+    from auvid.progress import summary
+
+    summary("benchmark-samplers", f"{why}; wrote placeholders of its outputs")

@@ -40,6 +40,8 @@ def run(cfg, *subcommands: str) -> None:
     out = subcommands[0] if subcommands else "params.yaml"
     note = vehicle_check(cfg)
     path = write_params(cfg, out)
-    print(f"[compose] wrote {path} (profile {cfg.study.profile})")
+    from auvid.progress import summary
+
     if note:
         print(f"[compose] note: {note}")
+    summary("compose", f"wrote {path} (profile {cfg.study.profile})")

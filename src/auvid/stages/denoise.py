@@ -17,6 +17,7 @@ from auvid.data.schema import write_dataset
 from auvid.denoise.dataset import denoise_dataset, load_inputs
 from auvid.denoise.settings import DenoiseSettings
 from auvid.denoise.sweep import per_basis_view
+from auvid.progress import say, summary
 from auvid.settings import from_section
 
 STAGE = "denoise"
@@ -58,8 +59,8 @@ def run(cfg, *subcommands: str) -> None:
         tracking.log_params({f"pick.{ch}": f"{c.basis}/L{c.level}/{c.threshold}"
                              for ch, c in study.choices.items()})
     _summary(out, d)
-    print(f"[denoise] wrote {paths.denoised} ({len(out.tables)} tests), {table_path}, "
-          f"{thr_path}, {verdict_path}, {metrics_path}, {len(fig_paths)} figures under {folder}")
+    summary("denoise", f"wrote {paths.denoised} ({len(out.tables)} tests), {table_path}, "
+            f"{thr_path}, {verdict_path}, {metrics_path}, {len(fig_paths)} figures under {folder}")
 
 
 def _summary(out, d: DenoiseSettings) -> None:
@@ -68,11 +69,11 @@ def _summary(out, d: DenoiseSettings) -> None:
         m = out.metrics["channels"][ch]
         gap = f", best by truth {m['best_basis']}/L{m['best_level']}, gap {m['gap_db']:.2f} dB" \
             if "gap_db" in m else ""
-        print(f"[denoise] {ch}: {c.basis} level {c.level} ({d.selection}){gap}")
+        say(f"[denoise] {ch}: {c.basis} level {c.level} ({d.selection}){gap}")
     for _, v in out.study.verdict.iterrows():
         scores = ", ".join(f"{name} {v[f'snr_{name}']:.2f}" for name in d.compare_thresholds
                            if f"snr_{name}" in v)
         margin = f", improved - best other {v.improved_margin_db:+.2f} dB" \
             if "improved_margin_db" in v else ""
-        print(f"[denoise] thresholds at {v['where']} ({v.basis} L{v.levels_used}, {v.n_tests} tests) "
-              f"{v.channel}, SNR vs {v.against}: {scores} dB -> {v.winner} wins{margin}")
+        say(f"[denoise] thresholds at {v['where']} ({v.basis} L{v.levels_used}, {v.n_tests} tests) "
+            f"{v.channel}, SNR vs {v.against}: {scores} dB -> {v.winner} wins{margin}")

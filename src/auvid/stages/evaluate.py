@@ -34,15 +34,17 @@ def run(cfg, *subcommands) -> None:
         tracking.log_metrics(ev.metrics)
         tracking.log_files(figures, artifact_path="figures")
         champions = tracking.set_champions(cfg, ev.champions)
-    print(f"[evaluate] tables -> {tdir}/ ({', '.join(ev.tables)}); {len(figures)} figures -> "
-          f"{fdir}/; {time.perf_counter() - t0:.1f} s")
+    from auvid.progress import say, summary
+
     if champions:
-        print("[evaluate] registry champions (best free-running score): " + ", ".join(
+        say("[evaluate] registry champions (best free-running score): " + ", ".join(
             f"{d}: {ev.champions[d][0]} seed {ev.champions[d][1]} ({v})" for d, v in champions.items()))
     if ev.skipped_references:
-        print(f"[evaluate] references {ev.skipped_references} skipped: no truth dataset for these tests")
+        say(f"[evaluate] references {ev.skipped_references} skipped: no truth dataset for these tests")
     if ev.missing_methods:
-        print(f"[evaluate] not in the tables (not trained): {ev.missing_methods}")
+        say(f"[evaluate] not in the tables (not trained): {ev.missing_methods}")
+    summary("evaluate", f"tables -> {tdir}/ ({', '.join(ev.tables)}); {len(figures)} figures -> "
+            f"{fdir}/", t0)
 
 
 def _figures(ev, fdir: Path) -> list[Path]:

@@ -25,6 +25,7 @@ from auvid.control.plants import learned_members, physics_plant
 from auvid.control.route import read_route
 from auvid.control.settings import FollowSettings
 from auvid.control.study import check_limits, prepare, sail
+from auvid.progress import say, summary
 from auvid.settings import from_section
 from auvid.vehicle.params import VehicleParams
 from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
@@ -49,9 +50,10 @@ def run(cfg, *subcommands: str) -> None:
     with tracking.stage_run(cfg, "follow", tags={"route_planner": route.info.get("planner", "?")}):
         tracking.log_config(cfg, ["follow"])
         physics = physics_plant(vehicle, campaign, f)
-        setup = prepare(route, f, vehicle, physics)
+        setup = prepare(route, f, vehicle, physics, log=say)
         tracking.log_params(setup.params())
-        study = sail(route, physics, learned_members(f, paths.models), paths.models, f, setup)
+        study = sail(route, physics, learned_members(f, paths.models), paths.models, f, setup,
+                     log=say)
 
         tables, fig_dir = Path(paths.tables), Path(paths.figures) / "following"
         errors, gap = study.errors(), study.model_gap()
@@ -74,9 +76,9 @@ def run(cfg, *subcommands: str) -> None:
         tracking.log_table(errors, "following_errors.csv")
         tracking.log_table(gap, "following_model_gap.csv")
         tracking.log_files([fig_dir], artifact_path="figures")
-    print(f"[follow] wrote {paths.following}/, {tables}/following_errors.csv, "
-          f"{tables}/following_model_gap.csv, {tables}/following_waypoints.csv, "
-          f"{paths.metrics}/following.json, {fig_dir}/")
+    summary("follow", f"wrote {paths.following}/, {tables}/following_errors.csv, "
+            f"{tables}/following_model_gap.csv, {tables}/following_waypoints.csv, "
+            f"{paths.metrics}/following.json, {fig_dir}/")
 
 
 def switched_off(paths: PathSettings) -> None:
@@ -88,4 +90,4 @@ def switched_off(paths: PathSettings) -> None:
                                    tables / "following_waypoints.csv",
                                    Path(paths.metrics) / "following.json"],
                        dirs=[Path(paths.following), Path(paths.figures) / "following"])
-    print(f"[follow] {why}; wrote placeholders of its outputs")
+    summary("follow", f"{why}; wrote placeholders of its outputs")

@@ -23,9 +23,8 @@ def run(cfg, *subcommands: str) -> None:
     with tracking.stage_run(cfg, "import", tags={"vehicle": settings.vehicle}):
         tracking.log_config(cfg, ["importer"])
         out = write_dataset(Path(settings.output_dir), manifest, tables)
-        print(f"[import] {len(tables)} tests from {settings.input_dir} -> {out} "
-              f"(DOFs {manifest.dofs})")
-        for note in notes:
+        wrote = f"{len(tables)} tests from {settings.input_dir} -> {out} (DOFs {manifest.dofs})"
+        for note in notes:  # what the import changed or left out: shown at every verbosity
             print(f"[import] {note}")
         if settings.vehicle != str(cfg.vehicle.name):
             print(f"[import] recorded for vehicle {settings.vehicle!r}, the composed one is "
@@ -39,8 +38,11 @@ def run(cfg, *subcommands: str) -> None:
             for info in manifest.tests:
                 figures.append(plot_test(tables[info.name], f"{info.name} ({info.kind}, {info.split})",
                                          folder / f"{info.name}.png", dofs=info.extra.get("dofs")))
-            print(f"[import] {len(figures)} figures in {folder}/")
+            wrote += f"; {len(figures)} figures in {folder}/"
         tracking.log_metrics({"tests": len(tables), "rows": sum(len(t) for t in tables.values())})
         tracking.log_param("dofs", ",".join(manifest.dofs))
         tracking.log_files([Path(out) / "manifest.json"], "import")
         tracking.log_files(figures, "import/figures")
+    from auvid.progress import summary
+
+    summary("import", wrote)

@@ -43,9 +43,11 @@ def run(cfg, *subcommands: str) -> None:
         tracking.log_files([route_dir], artifact_path="route")
         tracking.log_files(written, artifact_path="figures")
 
-    print("\n".join(plan.report_lines()))
-    print(f"[plan] wrote {tables / 'table8_planning.csv'}, {tables / 'table9_waypoints.csv'}, "
-          f"{route_dir}/ (waypoints.csv, route.json), {metrics_path}, {fig_dir}/")
+    from auvid.progress import say, summary
+
+    say("\n".join(plan.report_lines()))
+    summary("plan", f"wrote {tables / 'table8_planning.csv'}, {tables / 'table9_waypoints.csv'}, "
+            f"{route_dir}/ (waypoints.csv, route.json), {metrics_path}, {fig_dir}/")
 
 
 def switched_off(paths: PathSettings) -> None:
@@ -57,4 +59,6 @@ def switched_off(paths: PathSettings) -> None:
     write_placeholders(why, files=[tables / "table8_planning.csv", tables / "table9_waypoints.csv",
                                    Path(paths.metrics) / "planning.json"],
                        dirs=[Path(paths.route), Path(paths.figures) / "planning"])
-    print(f"[plan] {why}; wrote placeholders of its outputs")
+    from auvid.progress import summary
+
+    summary("plan", f"{why}; wrote placeholders of its outputs")

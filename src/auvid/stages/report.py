@@ -47,4 +47,6 @@ def run(cfg, *subcommands: str) -> None:
         tracking.log_table(summary, "report/claims.csv")  # and report/claims.json
         tracking.log_files([md, html, table, *extra.values()], artifact_path="report")
     verdicts = summary["verdict"].value_counts().to_dict()
-    print(f"[report] wrote {md}, {html} and {table}: {verdicts}")
+    from auvid.progress import summary as done
+
+    done("report", f"wrote {md}, {html} and {table}: {verdicts}")

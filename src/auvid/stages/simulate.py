@@ -14,6 +14,7 @@ from auvid import tracking
 from auvid.artifacts import atomic_dir, figure_dir, write_json, write_placeholders
 from auvid.config import ConfigError, PathSettings
 from auvid.data.schema import write_dataset
+from auvid.progress import summary
 from auvid.settings import from_section
 from auvid.vehicle.campaign import CampaignData, simulate_datasets
 from auvid.vehicle.params import VehicleParams
@@ -42,13 +43,13 @@ def run(cfg, *subcommands: str) -> None:
         write_dataset(Path(paths.raw), data.raw_manifest, data.raw)
         metrics_path = write_json(Path(paths.metrics) / sim.metrics_file, data.metrics)
         simulated = data.facts["simulated_s"]
-        print(f"[simulate] {len(data.raw)} tests, {simulated:.0f} s simulated in {sim_wall:.1f} s "
-              f"-> {paths.raw} (noisy), {paths.truth} (clean); metrics {metrics_path}")
+        wrote = (f"{len(data.raw)} tests, {simulated:.0f} s simulated in {sim_wall:.1f} s "
+                 f"-> {paths.raw} (noisy), {paths.truth} (clean); metrics {metrics_path}")
         if sim.csv_export:
             with atomic_dir(Path(f"{paths.raw}_csv")) as staging:
                 for name, frame in data.raw.items():
                     frame.to_csv(staging / f"{name}.csv", index=False)
-            print(f"[simulate] CSV copies in {paths.raw}_csv/")
+            wrote += f"; CSV copies in {paths.raw}_csv/"
         folder = figure_dir(cfg, "simulate")
         figures = _figures(data, folder) if sim.figures else []
         tracking.log_params({"time_scale": f"{data.facts['time_scale']:.5f}",
@@ -58,6 +59,7 @@ def run(cfg, *subcommands: str) -> None:
                                              "sim_s_per_wall_s": simulated / max(sim_wall, 1e-9)})
         tracking.log_files([metrics_path, Path(paths.raw) / "manifest.json"], "simulate")
         tracking.log_files(figures, "simulate/figures")
+    summary("simulate", wrote + (f"; {len(figures)} figures in {folder}/" if figures else ""))
 
 
 def switched_off(paths: PathSettings, sim: SimulateSettings) -> None:
@@ -75,7 +77,7 @@ def switched_off(paths: PathSettings, sim: SimulateSettings) -> None:
     why = "stage simulate did not run: switched off in the profile (simulate.enabled: false)"
     write_placeholders(why, files=[Path(paths.metrics) / sim.metrics_file],
                        dirs=[Path(paths.raw), Path(paths.truth), Path(paths.figures) / "simulate"])
-    print(f"[simulate] {why}; wrote placeholders of its outputs")
+    summary("simulate", f"{why}; wrote placeholders of its outputs")
 
 
 def _figures(data: CampaignData, folder: Path) -> list[Path]:
@@ -88,5 +90,4 @@ def _figures(data: CampaignData, folder: Path) -> list[Path]:
                  + (f", check {info.check_deg:g} deg" if info.check_deg else "") + ")")
         figures.append(plot_test(data.raw[info.name], title, folder / f"{info.name}.png",
                                  reference=data.truth[info.name]))
-    print(f"[simulate] {len(figures)} figures in {folder}/")
     return figures

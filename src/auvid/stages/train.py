@@ -15,7 +15,8 @@ def run(cfg, *subcommands) -> None:
     import pandas as pd
     import torch
 
-    from auvid import artifacts, tracking
+    from auvid import artifacts, progress, tracking
+    from auvid.data.schema import read_manifest
     from auvid.models.identify import identify, read_tuned
     from auvid.models.settings import ModelSettings, TrainSettings
     from auvid.models.training import dataset_folder
@@ -30,7 +31,8 @@ def run(cfg, *subcommands) -> None:
     folder = dataset_folder(Path(cfg.paths.denoised), Path(cfg.paths.raw))
     data_hash = artifacts.dir_hash(folder)
     tuned_file = Path(cfg.paths.tuned) / "hyperparameters.json"
-    tuned = read_tuned(tuned_file, train.seeds, list(train.dofs))
+    present = read_manifest(folder).dofs  # a ship's logs have no w, p or q to be tuned for
+    tuned = read_tuned(tuned_file, train.seeds, [d for d in train.dofs if d in present])
     if tuned is None:
         warnings.warn(f"{tuned_file} does not exist: no DBO-DTCN is trained (Table 6 will say "
                       "so); run `auvid tune` for the tuned models", stacklevel=1)
@@ -40,7 +42,9 @@ def run(cfg, *subcommands) -> None:
         tracking.log_config(cfg, ["model", "train"])
         tracking.log_params({"data_hash": data_hash, "data_source": str(folder),
                              "tuned_available": tuned is not None})
-        out = identify(folder, model, train, tuned, staging, data_hash, _physics(cfg))
+        with TrainProgress() as monitor:
+            out = identify(folder, model, train, tuned, staging, data_hash, _physics(cfg),
+                           monitor)
         table = pd.DataFrame(out.rows)
         artifacts.write_csv(Path(cfg.paths.tables) / "train_summary.csv", table)
         tracking.log_table(table, "train_summary.csv")
@@ -52,11 +56,70 @@ def run(cfg, *subcommands) -> None:
         tracking.log_metrics(metrics)
     for (method, seed), res in out.results.items():
         if isinstance(res, list):
-            print(f"[train] {method:16s} seed {seed}: " + ", ".join(
+            progress.say(f"[train] {method:16s} seed {seed}: " + ", ".join(
                 f"{r.dof} {r.val_rmse:.3g}" for r in res) + f" (early-stopping RMSE of the target; "
                 f"{res[0].epochs} epochs, {res[0].windows_per_s:.0f} model-windows/s)")
-    print(f"[train] models -> {models_dir}/ ({', '.join(out.methods)}); summary -> "
-          f"{Path(cfg.paths.tables) / 'train_summary.csv'}; {time.perf_counter() - t0:.1f} s")
+    n_dtcn = sum(len(r) for r in out.results.values() if isinstance(r, list))
+    progress.summary("train", f"{n_dtcn} DTCNs and {len(out.methods)} methods "
+                     f"({', '.join(out.methods)}) -> {models_dir}/; summary -> "
+                     f"{Path(cfg.paths.tables) / 'train_summary.csv'}", t0)
+
+
+class TrainProgress:
+    """The train stage's ``identify`` monitor: a progress bar over the DTCN ensembles (a
+    fraction per epoch), then one over the baselines, and each epoch's per-model losses logged
+    to the stage's MLflow run as they happen (``val_loss.<method>.s<seed>.<dof>`` and
+    ``train_loss...`` at step = epoch), so the MLflow UI shows the curves grow."""
+
+    def __init__(self):
+        self.bar = self.base_bar = None
+        self.done, self.epochs, self.baselines = 0, 1, 0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        for bar in (self.bar, self.base_bar):
+            if bar is not None:
+                bar.close()
+
+    def start(self, fits: int, epochs_per_fit: int, baselines: int) -> None:
+        from auvid import progress
+
+        self.epochs, self.baselines = max(int(epochs_per_fit), 1), int(baselines)
+        self.bar = progress.Progress("train", "DTCN ensembles", fits, unit="ensemble")
+
+    def fit_started(self, method: str, seed: int, dofs: list[str]):
+        from auvid import tracking
+
+        def on_epoch(ev) -> None:
+            frac = min(ev.epoch + 1, self.epochs) / self.epochs
+            self.bar.set(self.done + frac, note=f"{method} s{seed} epoch {ev.epoch + 1}/"
+                                                f"{self.epochs} ({ev.phase.replace('_', '-')})")
+            losses = {"val_loss": {method: {f"s{seed}": dict(zip(dofs, ev.val_loss, strict=True))}}}
+            if ev.train_loss is not None:
+                losses["train_loss"] = {method: {f"s{seed}": dict(zip(dofs, ev.train_loss,
+                                                                      strict=True))}}
+            tracking.log_metrics(losses, step=ev.epoch)
+
+        return on_epoch
+
+    def fit_done(self, method: str, seed: int, results: list) -> None:
+        from auvid import progress
+
+        self.done += 1
+        self.bar.set(self.done)
+        progress.say(f"[train] {method} seed {seed}: {len(results)} DTCNs, "
+                     f"{results[0].epochs if results else 0} epochs", "verbose")
+
+    def baseline_done(self, kind: str, seed: int | None) -> None:
+        from auvid import progress
+
+        if self.base_bar is None:
+            if self.bar is not None:
+                self.bar.close()
+            self.base_bar = progress.Progress("train", "baselines", self.baselines, unit="fit")
+        self.base_bar.update(1, note=kind if seed is None else f"{kind} s{seed}")
 
 
 def _physics(cfg):

@@ -15,7 +15,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from auvid import progress
 from auvid.config import ConfigError
+from auvid.tracking.names import redact
 
 
 def settings(cfg):
@@ -48,12 +50,17 @@ def run(cfg, *subcommands: str) -> None:
     mode = subcommands[0] if subcommands else "run"
     if mode not in {"run", "worker", "collect"} or len(subcommands) > 1:
         raise ConfigError(f"auvid tune takes one of: (nothing), worker, collect; got {list(subcommands)}")
+    start = time.perf_counter()
     t, model, train = settings(cfg)
     handles, data_folder = open_studies(cfg, t, model, train)
+    done = []
     if mode != "collect":
-        tune_studies(cfg, t, model, train, handles, data_folder, worker=(mode == "worker"))
+        ran = tune_studies(cfg, t, model, train, handles, data_folder, worker=(mode == "worker"))
+        done.append(f"{ran} trials over {len(handles)} studies in "
+                    f"{redact(handles[0].info.get('storage', '')) if handles else '-'}")
     if mode == "collect" or (mode == "run" and not (t.only_dof or t.only_sampler)):
-        collect(cfg, t, handles)
+        done.append(collect(cfg, t, handles))
+    progress.summary("tune" if mode == "run" else f"tune {mode}", "; ".join(done), start)
 
 
 def dofs_present(t, present: list[str], where: str = "the dataset"):
@@ -83,8 +90,9 @@ def open_studies(cfg, t, model, train, objective_key: str | None = None):
 
 
 def tune_studies(cfg, t, model, train, handles, data_folder, worker: bool = False,
-                 objective=None) -> None:
-    """Run the studies to budget; ``objective`` (tasks -> values) replaces the DTCN objective."""
+                 objective=None) -> int:
+    """Run the studies to budget; ``objective`` (tasks -> values) replaces the DTCN objective.
+    Returns the number of trials this call ran."""
     from auvid import tracking
     from auvid.tuning import study
 
@@ -96,10 +104,74 @@ def tune_studies(cfg, t, model, train, handles, data_folder, worker: bool = Fals
         objective = _dtcn_objective(t, model, train, data_folder)
     start, log = time.perf_counter(), tracking.TuningLog(cfg)
     if not worker:  # the reference every sampler must beat, once per (DOF, seed)
-        study.score_untuned(handles, objective, model.default_hparams())
-    ran = study.tune(handles, objective, t, log=log)
-    print(f"[tune] {ran} trials in {time.perf_counter() - start:.0f} s over {len(handles)} studies "
-          f"({t.objective.kind} objective)")
+        n = study.score_untuned(handles, objective, model.default_hparams())
+        if n:
+            progress.say(f"[tune] scored the untuned hyperparameters for {n} (DOF, seed) pairs in "
+                         f"{progress.format_duration(time.perf_counter() - start)}")
+    with TuneProgress(handles, t.n_trials) as shown:
+        ran = study.tune(handles, objective, t, log=log, progress=shown.trial,
+                         on_round=shown.round)
+    progress.say(f"[tune] {ran} trials in {progress.format_duration(time.perf_counter() - start)} "
+                 f"over {len(handles)} studies ({t.objective.kind} objective)")
+    return ran
+
+
+class TuneProgress:
+    """Trials told of those planned (every study up to ``n_trials``), per round, with each
+    sampler's best so far as the median over its studies of best / untuned objective (below 1:
+    better than the untuned hyperparameters)."""
+
+    def __init__(self, handles, n_trials: int):
+        import math
+
+        from auvid.tuning.hpo import counted
+        from auvid.tuning.study import UNTUNED
+
+        self.handles = list(handles)
+        planned = sum(max(0, int(n_trials) - counted(h.study)) for h in self.handles)
+        self.untuned = {id(h): h.study.user_attrs.get(UNTUNED) for h in self.handles}
+        self.best = {}
+        for h in self.handles:
+            done = [t.value for t in h.study.get_trials(deepcopy=False)
+                    if t.state.name == "COMPLETE" and t.value is not None and math.isfinite(t.value)]
+            if done:
+                self.best[id(h)] = min(done)
+        self.rounds, self.told = 0, 0
+        self.bar = progress.Progress("tune", "trials", planned, unit="trial")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.bar.close()
+
+    def trial(self, handle, frozen) -> None:
+        import math
+
+        v = frozen.value
+        if frozen.state.name == "COMPLETE" and v is not None and math.isfinite(v):
+            self.best[id(handle)] = min(self.best.get(id(handle), math.inf), float(v))
+        self.told += 1
+        progress.say(f"[tune] {handle.sampler} {handle.dof} s{handle.seed} trial {frozen.number}: "
+                     f"{frozen.state.name.lower()} {'' if v is None else f'{v:.4g}'}", "verbose")
+
+    def round(self, i: int, tasks) -> None:
+        """A round's trials are told together: the counts move once per round."""
+        self.rounds = i + 1
+        self.bar.set(self.told, note=self.note())
+
+    def note(self) -> str:
+        import statistics
+
+        parts = []
+        for sampler in dict.fromkeys(h.sampler for h in self.handles):
+            ratios = [self.best[id(h)] / self.untuned[id(h)] for h in self.handles
+                      if h.sampler == sampler and id(h) in self.best
+                      and self.untuned[id(h)] not in (None, 0)]
+            if ratios:
+                parts.append(f"{sampler} {statistics.median(ratios):.3f}")
+        best = f"; best/untuned {', '.join(parts)}" if parts else ""
+        return f"{self.rounds} rounds done{best}"
 
 
 def _dtcn_objective(t, model, train, data_folder):
@@ -128,10 +200,13 @@ def _quiet_optuna() -> None:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # our own lines instead
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    # the runner asks outside Study.optimize and records the heartbeats itself
+    warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
 
 
-def collect(cfg, t, handles) -> None:
-    """Tables, tuned hyperparameters and figures from the storage (no training)."""
+def collect(cfg, t, handles) -> str:
+    """Tables, tuned hyperparameters and figures from the storage (no training); returns what
+    it wrote, in words."""
     from auvid import tracking
     from auvid.artifacts import save_figure, write_csv, write_json
     from auvid.models.settings import HPARAMS
@@ -164,7 +239,9 @@ def collect(cfg, t, handles) -> None:
         tracking.log_files(written + figs)
         tracking.log_metrics(metrics)
         tracking.TuningLog(cfg).log_summary(out["curves"], stage.info.run_id)
-    print(out["summary"].pivot(index="dof", columns="sampler", values="median").to_string())
-    print(out["ranks"].to_string(index=False))
-    print(f"[tune] wrote {len(written)} tables/files under {tables} and {Path(cfg.paths.tuned)}, "
-          f"{len(figs)} figures under {figures}; tuned seeds: {sorted(json.loads(json.dumps(out['tuned'])))}")
+    progress.say(out["summary"].pivot(index="dof", columns="sampler", values="median").to_string())
+    if len(out["ranks"]):
+        progress.say(out["ranks"].to_string(index=False))
+    return (f"{len(written)} tables/files under {tables} and {Path(cfg.paths.tuned)}, "
+            f"{len(figs)} figures under {figures}; tuned seeds: "
+            f"{sorted(json.loads(json.dumps(out['tuned'])))}")

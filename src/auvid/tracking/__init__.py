@@ -10,7 +10,10 @@ Nothing else in auvid imports mlflow; stages call these helpers:
   names are flattened (``a.b.c``) and cleaned (:func:`auvid.tracking.names.clean_key`), metric
   values that are not finite numbers are left out;
 * artifacts: ``log_table`` (MLflow table + CSV), ``log_text``, ``log_files`` (files, folders,
-  figures), ``log_torch_model``, ``set_model_alias``, ``tag_model_version`` (the registry).
+  figures);
+* the registry (:mod:`auvid.tracking.registry`): ``log_torch_model``, ``log_dtcn_versions``,
+  ``set_champions``, ``set_model_alias``, ``tag_model_version``, ``load_registered_dtcn`` (DTCNs
+  as weights plus auvid's own loader, no pickled code).
 
 The tracking URI is, in order: ``$MLFLOW_TRACKING_URI``, ``tracking.uri`` (conf/tracking/),
 ``sqlite:///mlflow.db`` (MLflow 3's embedded default; the old ``./mlruns`` file store is refused by
@@ -29,13 +32,22 @@ from pathlib import Path
 from typing import Any
 
 from auvid.tracking.names import clean_key, flatten, metric_values, param_values, redact
+from auvid.tracking.registry import (
+    TORCH_PIP_REQUIREMENTS,
+    UnsupportedModelFormat,
+    load_registered_dtcn,
+    log_torch_model,
+    set_model_alias,
+    tag_model_version,
+)
 
 __all__ = [
     "DEFAULT_URI", "TrackingSettings", "TrackingUnavailable", "base_tags",
     "check_reachable", "clean_key", "flatten", "latest_stage_runs", "log_config", "log_files",
     "log_metric", "log_metric_history", "log_metrics", "log_param", "log_params", "log_table",
     "log_text", "log_torch_model", "nested_run", "redact", "set_model_alias", "setup",
-    "TuningLog", "log_dtcn_versions", "set_champions",
+    "TuningLog", "log_dtcn_versions", "set_champions", "load_registered_dtcn",
+    "TORCH_PIP_REQUIREMENTS", "UnsupportedModelFormat",
     "stage_run", "tag_model_version", "tracking_uri",
 ]
 
@@ -133,8 +145,10 @@ def stage_run(cfg, stage: str, run_name: str | None = None, tags: dict[str, Any]
         yield run
         mlflow.log_metric("stage_wall_s", time.perf_counter() - start)
     if not nested:
-        print(f"[{stage}] MLflow run {run.info.run_id} in experiment {cfg.study_name!r} "
-              f"at {tracking_uri(cfg)}")
+        from auvid.progress import say
+
+        say(f"[{stage}] MLflow run {run.info.run_id} in experiment {cfg.study_name!r} "
+            f"at {tracking_uri(cfg)}")
 
 
 @contextlib.contextmanager
@@ -222,54 +236,6 @@ def log_files(paths: Iterable[str | Path], artifact_path: str | None = None) -> 
             mlflow.log_artifact(str(p), artifact_path=artifact_path)
 
 
-TORCH_PIP_REQUIREMENTS = ["torch==2.13.0", "numpy==2.4.6"]
-
-
-def log_torch_model(model, name: str, input_example, registered_model_name: str | None = None):
-    """Log a torch model with signature and input example, fast.
-
-    Explicit pip requirements skip MLflow's environment inference (8-14 s per small model here
-    against 0.05 s), and the pickle format skips MLflow 3's default ``torch.export`` (pt2) step
-    (2.4 s CPU per DTCN against 0.1 s).
-    """
-    import mlflow
-    from mlflow.models import infer_signature
-
-    model.eval()
-    import torch
-
-    with torch.no_grad():
-        output = model(torch.as_tensor(input_example)).numpy()
-    signature = infer_signature(input_example, output)
-    return mlflow.pytorch.log_model(
-        model, name=name, signature=signature, input_example=input_example,
-        pip_requirements=TORCH_PIP_REQUIREMENTS, registered_model_name=registered_model_name,
-        serialization_format="pickle",
-    )
-
-
-def set_model_alias(name: str, alias: str, version: str | int) -> None:
-    """Point the registered model ``name``'s ``alias`` (e.g. ``champion``) at ``version``."""
-    from mlflow import MlflowClient
-
-    MlflowClient(_active_uri()).set_registered_model_alias(name, str(alias), str(version))
-
-
-def tag_model_version(name: str, version: str | int, tags: Mapping[str, Any]) -> None:
-    """Tags on one version of a registered model (e.g. the method that produced it)."""
-    from mlflow import MlflowClient
-
-    client = MlflowClient(_active_uri())
-    for key, value in tags.items():
-        client.set_model_version_tag(name, str(version), key, str(value))
-
-
-def _active_uri() -> str:
-    import mlflow
-
-    return mlflow.get_tracking_uri()
-
-
 def latest_stage_runs(cfg) -> tuple[str | None, list[dict]]:
     """The study's experiment id and, per stage, its latest top-level run (id, status, wall time)."""
     from mlflow import MlflowClient
@@ -299,12 +265,15 @@ class TuningLog:
     Each trial is logged as metrics of its study's run with ``step`` = trial number: ``value``
     (COMPLETE trials), ``best_value`` (the study's best so far) and ``duration_s``; trial
     hyperparameters as ``param.<name>`` metrics. Metrics are buffered and written in batches (one
-    nested run per trial would cost tens of ms each, thousands of trials per study matrix).
+    nested run per trial would cost tens of ms each, thousands of trials per study matrix): every
+    ``FLUSH_EVERY`` metrics of a run, and every ``FLUSH_S`` seconds, so that the MLflow UI shows
+    a running tuning as it goes.
     ``log_summary`` adds one run per (sampler, DOF) with the median and range of the best value
     over the seeds per trial: the curves the MLflow compare view plots side by side.
     """
 
     FLUSH_EVERY = 200
+    FLUSH_S = 10.0
 
     def __init__(self, cfg, stage: str = "tune"):
         from mlflow import MlflowClient
@@ -315,6 +284,7 @@ class TuningLog:
         self.run_ids: dict[str, str] = {}
         self._best: dict[str, float] = {}
         self._buffer: dict[str, list] = {}
+        self._flushed = time.monotonic()
 
     def _run_for(self, study_name: str, run_name: str, tags: dict[str, Any]) -> str:
         if study_name in self.run_ids:
@@ -376,6 +346,10 @@ class TuningLog:
             out.append(Metric(f"param.{k}", float(v), now, n))
         if len(out) >= self.FLUSH_EVERY:
             self._flush(run_id)
+        if time.monotonic() - self._flushed >= self.FLUSH_S:
+            for rid in list(self._buffer):
+                self._flush(rid)
+            self._flushed = time.monotonic()
 
     def _flush(self, run_id: str) -> None:
         metrics = self._buffer.get(run_id) or []
@@ -414,9 +388,12 @@ class TuningLog:
 
 
 def log_dtcn_versions(cfg, results: dict, datas: dict, data_hash: str) -> None:
-    """Every DTCN of ``results`` ({(method, seed): [FitResult]}) as an MLflow model in a nested run,
-    registered (``train.registry.register``) as a version of ``<study>-dtcn-<dof>`` tagged with its
-    method and seed. The ``champion`` alias is set later (``set_champions``)."""
+    """Every DTCN of ``results`` ({(method, seed): [FitResult]}) in a nested run, its weights
+    logged and registered (``train.registry.register``) as a version of ``<study>-dtcn-<dof>``
+    tagged with its method and seed (``auvid.tracking.registry``: no pickle). The ``champion``
+    alias is set later (``set_champions``)."""
+    from auvid.tracking.registry import log_dtcn
+
     register = bool(cfg.train.registry.register)
     for (method, seed), res in results.items():
         if not isinstance(res, list):
@@ -433,31 +410,23 @@ def log_dtcn_versions(cfg, results: dict, datas: dict, data_hash: str) -> None:
                              "simulation_kept": r.simulation_kept})
                 log_metric_history("val_loss", r.history)
                 log_metric_history("simulation_val_rmse", r.simulation_history)
-                name = f"{cfg.study_name}-dtcn-{r.dof}" if register else None
-                info = log_torch_model(r.model, name=f"{method}-s{seed}-{r.dof}",
-                                       input_example=data.x_es[:2], registered_model_name=name)
-                version = getattr(info, "registered_model_version", None)
-                if name is not None and version:
-                    tag_model_version(name, version, {"method": method, "seed": seed})
+                log_dtcn(r, data, method, data_hash, name=f"{method}-s{seed}-{r.dof}",
+                         registered_model_name=f"{cfg.study_name}-dtcn-{r.dof}" if register
+                         else None, tags={"method": method, "seed": seed})
 
 
 def set_champions(cfg, choice: dict[str, tuple[str, int]]) -> dict[str, str]:
     """Point ``train.registry.alias`` of each DOF's registered model at the version of the chosen
     (method, seed); returns {dof: "name vN"}. Versions are found by their tags."""
-    from mlflow import MlflowClient
+    from auvid.tracking.registry import point_alias
 
     if not cfg.train.registry.register:
         return {}
     setup(cfg)
-    client, out = MlflowClient(), {}
+    out = {}
     for dof, (method, seed) in choice.items():
         name = f"{cfg.study_name}-dtcn-{dof}"
-        versions = client.search_model_versions(f"name = '{name}'")
-        match = [v for v in versions if v.tags.get("method") == method
-                 and v.tags.get("seed") == str(seed)]
-        if not match:
-            continue
-        v = max(match, key=lambda v: int(v.version))
-        set_model_alias(name, str(cfg.train.registry.alias), v.version)
-        out[dof] = f"{name} v{v.version}"
+        version = point_alias(name, str(cfg.train.registry.alias), {"method": method, "seed": seed})
+        if version is not None:
+            out[dof] = f"{name} v{version}"
     return out

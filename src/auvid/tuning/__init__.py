@@ -1,0 +1,2 @@
+"""Tuning the DTCN hyperparameters: Optuna studies run in rounds, the DBO sampler, the
+sampler comparison (README.md beside this file)."""

@@ -258,7 +258,7 @@ def _run_optuna(name, rec, lb, ub, pop, max_iter, seed):
 
 def run_grid(b: BenchmarkSettings, progress=None) -> list[RunResult]:
     """Every run of the grid, on ``b.n_jobs`` processes (capped at the CPU count), in ``jobs``
-    order; ``progress(done, total, elapsed_s)`` is called about ten times.
+    order; ``progress(done, total)`` is called after every run.
 
     Each process does its linear algebra (CMA-ES's eigendecompositions, the rotations) on one
     BLAS thread: with a thread pool per process on a shared 2-core machine a 30 x 30 ``eigh``
@@ -271,7 +271,7 @@ def run_grid(b: BenchmarkSettings, progress=None) -> list[RunResult]:
 
     todo = jobs(b)
     n_jobs = max(1, min(b.n_jobs, os.cpu_count() or 1))
-    start, results = time.perf_counter(), []
+    results = []
     limits = threadpool_limits(1)  # this process (sequential runs), restored at the end
     if n_jobs > 1:
         pool = ProcessPoolExecutor(n_jobs, initializer=_warm_up, initargs=(b.optimisers,))
@@ -283,8 +283,8 @@ def run_grid(b: BenchmarkSettings, progress=None) -> list[RunResult]:
     try:
         for k, res in enumerate(stream, 1):
             results.append(res)
-            if progress is not None and k % max(1, len(todo) // 10) == 0:
-                progress(k, len(todo), time.perf_counter() - start)
+            if progress is not None:
+                progress(k, len(todo))
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)

@@ -98,8 +98,10 @@ def fail_orphans(handles: list[StudyHandle], heartbeat_s: float) -> int:
 
 
 def tune(handles: list[StudyHandle], objective, tune_settings: TuneSettings, log=None,
-         progress=None) -> int:
-    """Run every study to budget in rounds; returns the number of trials this call ran."""
+         progress=None, on_round=None) -> int:
+    """Run every study to budget in rounds; returns the number of trials this call ran.
+    ``progress(handle, frozen_trial)`` after each trial is told, ``on_round(i, tasks)`` after
+    each round (``auvid.tuning.runner.run_rounds``)."""
     from auvid.tuning.runner import run_rounds
 
     def on_trial(handle, frozen):
@@ -112,7 +114,7 @@ def tune(handles: list[StudyHandle], objective, tune_settings: TuneSettings, log
         for h in handles:
             log.study(h)
     ran = run_rounds(handles, objective, tune_settings.n_trials, tune_settings.batch,
-                     on_trial=on_trial)
+                     on_trial=on_trial, on_round=on_round)
     if log is not None:
         log.finish(handles)
     return ran
