@@ -309,6 +309,7 @@ importer:
   sample_rate_hz: null
   irregular: resample
   irregular_tolerance: 0.05
+  truncated_last_row: drop
   min_rows: 100
   default_split: train
   consistency:

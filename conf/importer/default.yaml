@@ -37,6 +37,9 @@ time_step_s: null
 sample_rate_hz: null        # null: keep each log's rate; a number: resample every log to it
 irregular: resample         # irregular sampling: resample (linear, with a warning) | refuse (error)
 irregular_tolerance: 0.05   # a step whose dt differs from the median by more than this counts
+# A text log whose last row is cut off (the file ended mid-row: fewer fields than the rows before
+# it, or a last value shorter than theirs and no number or a step far outside the column's):
+truncated_last_row: drop    # drop: drop that row, with a note | error: refuse the log
 min_rows: 100               # shortest usable test (longer than the model window + horizon)
 default_split: train        # split of a log whose name has no 'val'/'validation' in it
 # Unit checks from the signals themselves: each angle against the integral of its rates, the

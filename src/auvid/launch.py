@@ -44,7 +44,10 @@ def main(argv: list[str], stages: dict[str, tuple[str, str]]) -> int:
 
         from omegaconf import OmegaConf
 
+        from auvid import progress
+
         OmegaConf.resolve(cfg)
+        progress.configure_from(cfg)
         importlib.import_module(f"auvid.stages.{module_name}").run(cfg, *subcommands)
 
     # Hydra reads sys.argv; keep its outputs out of the repository's tracked folders.

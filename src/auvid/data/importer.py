@@ -5,9 +5,11 @@ velocities -> body u, v), checked and, if its sampling is irregular, resampled (
 anything is written; ``write_dataset`` then writes all tests at once. Errors name the file, the
 column and the data row (0-based, header excluded).
 
-Checks, in order: numbers and NaN/inf, required columns, magnitudes (a rudder of 20 "rad"), time
-(duplicated, decreasing, or rebuilt from ``time_step_s`` when the logged stamps are rounded), a
-heading wrapped in degrees but declared radians, then the signal's own consistency
+Checks, in order: enough rows (``importer.min_rows``, before any other), a text log's last row cut
+off mid-row (``trim_cut_last_row``: dropped with a note, or refused), numbers and NaN/inf, required
+columns, magnitudes (a rudder of 20 "rad"), time (duplicated, decreasing, or rebuilt from
+``time_step_s`` when the logged stamps are rounded), a heading wrapped in degrees but declared
+radians, then the signal's own consistency
 (``check_consistency``): each Euler angle against the integral of its rates, the heading against
 the course over ground of the x, y track, and the speed against the track's length. A unit the
 signals contradict is an error naming the column and the unit that fits.
@@ -61,6 +63,9 @@ PLAUSIBLE_SI = {"speed": 20.0, "rate": 3.5, "phi": np.pi / 2, "theta": np.pi / 2
 _HINT = {"angle": "deg", "rate": "deg/s", "speed": "cm/s or km/h"}
 TEXT_SUFFIXES = (".csv", ".txt", ".dat", ".tsv")
 LOG_SUFFIXES = TEXT_SUFFIXES + (".parquet", ".pq")
+CUT_NEIGHBOURS = 10  # rows before a text log's last row that it is compared with
+CUT_Z = 10.0  # robust z-score of the last row's step beyond which its value counts as cut off
+CUT_FLOOR = 1e-3  # ... and beyond this fraction of the column's magnitude (a constant column)
 
 
 def _normalise_unit(unit: str) -> tuple[float, str]:
@@ -133,6 +138,7 @@ class ImportSettings:
     sample_rate_hz: float | None  # resample every log to this rate (None: keep)
     irregular: Literal["resample", "refuse"]
     irregular_tolerance: float
+    truncated_last_row: Literal["drop", "error"]  # a text log's last row cut off mid-row
     min_rows: int
     default_split: Literal["train", "validation"]
     consistency: ConsistencySettings
@@ -182,8 +188,13 @@ def infer_kind_split(stem: str, default_split: str) -> tuple[str, str]:
     return kind, split
 
 
-def read_log(path: Path, text: TextFormat):
-    """One log as a DataFrame: CSV/TSV/TXT/DAT through ``text``, or Parquet."""
+def _separator(path: Path, text: TextFormat) -> str:
+    return text.sep or {".csv": ",", ".tsv": "\t"}.get(path.suffix.lower(), r"\s+")
+
+
+def read_log(path: Path, text: TextFormat, nrows: int | None = None):
+    """One log as a DataFrame: CSV/TSV/TXT/DAT through ``text`` (its first ``nrows`` data rows
+    when given), or Parquet."""
     import pandas as pd
 
     suffix = path.suffix.lower()
@@ -192,10 +203,9 @@ def read_log(path: Path, text: TextFormat):
     try:
         if suffix in (".parquet", ".pq"):
             return pd.read_parquet(path)
-        sep = text.sep or {".csv": ",", ".tsv": "\t"}.get(suffix, r"\s+")
-        return pd.read_csv(path, sep=sep, skiprows=text.skip_rows,
+        return pd.read_csv(path, sep=_separator(path, text), skiprows=text.skip_rows,
                            header=None if text.names else "infer",
-                           names=list(text.names) if text.names else None)
+                           names=list(text.names) if text.names else None, nrows=nrows)
     except Exception as exc:  # parser errors vary by engine: report them with the file
         raise DatasetError(f"{path}: cannot read ({type(exc).__name__}: {exc})") from exc
 
@@ -208,6 +218,7 @@ def convert_log(frame, path: Path, settings: ImportSettings):
     import pandas as pd
 
     where = str(path)
+    check_rows(len(frame), where, settings)
     out = _numeric_columns(frame, where, settings)
     notes: list[str] = []
     note = _body_velocities(out, where, settings)
@@ -248,6 +259,88 @@ def convert_log(frame, path: Path, settings: ImportSettings):
     out["t"] = out["t"] - out["t"][0]
     order = [c for c in COLUMNS if c in out] + (["n"] if "n" in out else [])
     return pd.DataFrame({c: out[c] for c in order}), dofs, notes, checks
+
+
+def check_rows(rows: int, where: str, settings: ImportSettings, after: str = "") -> None:
+    """Refuse a log with fewer data rows than ``importer.min_rows`` (the first check of a log)."""
+    if rows < settings.min_rows:
+        raise DatasetError(f"{where}: only {rows} rows (header excluded{after}), fewer than "
+                           f"the importer.min_rows = {settings.min_rows} needed (the model window "
+                           "needs more)")
+
+
+def _cut_last_row(frame, path: Path, text: TextFormat) -> str | None:
+    """Why the last data row of a text log looks cut off (the file ended mid-row), or None.
+
+    Cut off: fewer fields than each of the ``CUT_NEIGHBOURS`` rows before it, or a last field that
+    is shorter than in each of them and either is no number or makes a step far outside the
+    column's other steps (beyond all of them, ``CUT_Z`` robust standard deviations and
+    ``CUT_FLOOR`` of the column's magnitude) towards zero: cutting the digits of a number written
+    without an exponent moves it towards zero, never away.
+    """
+    import pandas as pd
+
+    if path.suffix.lower() not in TEXT_SUFFIXES or len(frame) < 2:
+        return None
+    lines = path.read_bytes().decode("utf-8", "replace").splitlines()[text.skip_rows:]
+    lines = [line for line in lines if line.strip()][0 if text.names else 1:]
+    if len(lines) != len(frame):  # rows that span lines (quoted newlines): no line per row
+        return None
+    sep = _separator(path, text)
+
+    def fields(line: str) -> list[str]:
+        if sep == r"\s+":
+            return line.split()
+        return [f.strip() for f in (line.split(sep) if len(sep) == 1 else re.split(sep, line))]
+
+    last = fields(lines[-1])
+    before = [fields(line) for line in lines[-1 - CUT_NEIGHBOURS:-1]]
+    width = min(len(f) for f in before)
+    if len(last) < width:
+        return f"{len(last)} fields where the rows before it have {width}"
+    k = len(last) - 1
+    if k >= len(frame.columns) or len(last[k]) >= min(len(f[k]) for f in before):
+        return None
+    name = frame.columns[k]
+    values = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
+    if not np.isfinite(values[:-1]).all():
+        return None  # not a numeric column: nothing to compare the value with
+    head = (f"column {name!r} reads {last[k]!r} after {values[-2]:g}: shorter than in the "
+            f"{len(before)} rows before it, and")
+    if not np.isfinite(values[-1]):
+        return f"{head} no number"
+    if len(values) < 4:
+        return None
+    steps = np.diff(values)
+    centre = float(np.median(steps[:-1]))
+    spread = np.abs(steps[:-1] - centre)
+    limit = max(float(spread.max()), CUT_Z * 1.4826 * float(np.median(spread)),
+                CUT_FLOOR * float(np.abs(values[:-1]).max()))
+    if not abs(steps[-1] - centre) > limit:
+        return None
+    expected = values[-2] + centre
+    plain = not re.search("[eE]", "".join([last[k]] + [f[k] for f in before]))
+    if plain and not (expected != 0 and 0 <= values[-1] / expected < 1):
+        return None
+    return (f"{head} a step of {steps[-1]:g} where the column's other steps lie within "
+            f"{spread.max():g} of {centre:g}")
+
+
+def trim_cut_last_row(frame, path: Path, settings: ImportSettings):
+    """Drop a text log's last row when it is cut off (``_cut_last_row``), or refuse the log
+    (``importer.truncated_last_row: error``); return (frame, note or None). The note joins the
+    import's notes: printed by ``auvid import`` and kept in the manifest."""
+    reason = _cut_last_row(frame, path, settings.text)
+    if reason is None:
+        return frame, None
+    row = len(frame) - 1
+    if settings.truncated_last_row == "error":
+        raise DatasetError(f"{path}: the last row (row {row}) is cut off, {reason}; repair the "
+                           "file or set importer.truncated_last_row: drop")
+    check_rows(row, str(path), settings, after=", its cut-off last row dropped")
+    note = (f"{path}: dropped the last row (row {row}), cut off: {reason} "
+            "(importer.truncated_last_row: error refuses such a log)")
+    return read_log(path, settings.text, nrows=row), note
 
 
 def _numeric_columns(frame, where: str, settings: ImportSettings) -> dict[str, np.ndarray]:
@@ -613,7 +706,10 @@ def import_logs(input_dir: Path, settings: ImportSettings, vehicle: str = "impor
     tables, infos, notes, all_dofs = {}, [], [], []
     for path in files:
         frame = read_log(path, settings.text)
+        check_rows(len(frame), str(path), settings)
+        frame, cut = trim_cut_last_row(frame, path, settings)
         table, dofs, log_notes, checks = convert_log(frame, path, settings)
+        log_notes = ([cut] if cut else []) + log_notes
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", path.stem)
         if name in tables:
             raise DatasetError(f"{path}: two logs map to the test name {name!r}")
