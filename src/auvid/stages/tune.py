@@ -171,7 +171,7 @@ class TuneProgress:
             if ratios:
                 parts.append(f"{sampler} {statistics.median(ratios):.3f}")
         best = f"; best/untuned {', '.join(parts)}" if parts else ""
-        return f"{self.rounds} rounds done{best}"
+        return f"round {self.rounds} done{best}"
 
 
 def _dtcn_objective(t, model, train, data_folder):
