@@ -14,8 +14,8 @@ population: 4                         # DBO population (paper: 4); generations =
 batch: 4
 stack: 24
 # A trial's training budget (the tuning fidelity): epochs (null: train.epochs) on every
-# `window_stride`-th fit and early-stopping window. Chosen so the default study fits 2 cores: a
-# trial of 1 epoch at stride 8 with 400 free-running steps cost 2.2 s, 2,880 trials 106 min (README).
+# `window_stride`-th fit and early-stopping window. Chosen so the default study's 2,880 trials fit
+# its time budget on 2 cores (the tune stage's wall time: benchmarks/README.md).
 epochs: 1
 window_stride: 32
 # What a trial is scored by (never the validation manoeuvres): free_run = RMSE of the DOF's model

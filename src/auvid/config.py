@@ -125,12 +125,3 @@ def write_params(cfg: DictConfig, path: str | Path = "params.yaml") -> Path:
     )
     return atomic_write_text(Path(path), header + to_yaml(cfg))
 
-
-def require(cfg, key: str):
-    """``cfg[key]`` by dotted path, or a ``ConfigError`` naming the missing key."""
-    from omegaconf import OmegaConf
-
-    value = OmegaConf.select(cfg, key, default=None)
-    if value is None:
-        raise ConfigError(f"config key {key!r} is missing")
-    return value

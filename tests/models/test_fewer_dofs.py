@@ -202,3 +202,40 @@ def test_the_mechanistic_baseline_follows_the_vessel_family_on_four_dofs(tiny_st
         state = plant.step(np.array([frame["delta1"].iloc[0], 0.0]))
     assert np.isfinite(state).all() and state[2] == 0.0 and state[4] == 0.0
     assert abs(state[0] - start[0]) < 0.2  # surge stays near the approach speed
+
+
+def test_train_on_a_ship_asks_no_tuned_values_for_the_dofs_it_lacks(tiny_study, tiny_tables,
+                                                                     monkeypatch):
+    """The tuning of a 4-DOF dataset covers its DOFs: the train stage names no missing w or q
+    (the DOFs it does not have), and a missing DOF it does have is still reported."""
+    import json
+    import warnings
+
+    import pandas as pd
+
+    from synthetic import tiny_cfg
+
+    from auvid.stages import train
+
+    _four_dof(tiny_study, tiny_tables)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tiny_study / 'mlflow.db'}")
+    hp = {"lr": 2e-3, "weight_decay": 2e-4, "neurons": 5, "keys": 2, "value": 0.8, "sampler": "dbo"}
+    tuned = tiny_study / "data/tuned/hyperparameters.json"
+    tuned.parent.mkdir(parents=True, exist_ok=True)
+    cfg = tiny_cfg(["paths.denoised=data/four", "train.seeds=[0]", "train.epochs=1",
+                    "train.baselines=[persistence]", "train.mirror=[]"])
+    for dofs, missing in ((FOUR, None), (["u", "v", "r"], "seed 0 DOF p")):
+        tuned.write_text(json.dumps({"0": {d: hp for d in dofs}}))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            train.run(cfg)
+        told = [str(w.message) for w in caught if "no tuned hyperparameters" in str(w.message)]
+        if missing is None:
+            assert told == []
+        else:
+            assert len(told) == 1 and f"for {missing};" in told[0]
+            assert " w" not in told[0].split(";")[0] and " q" not in told[0].split(";")[0]
+        summary = pd.read_csv("reports/tables/train_summary.csv")
+        dbo = summary[summary.method == "dbo-dtcn"]
+        assert sorted(dbo.dof) == sorted(FOUR)
+        assert sorted(dbo[dbo.tuned].dof) == sorted(dofs)

@@ -80,10 +80,8 @@ def improved(w, lam, alpha: float = ALPHA, gamma: float = GAMMA, rate: float = R
     used: (a) the lower branch prints ``alpha / (1 + alpha) x e**...``, a fraction followed by
     ``x``, and the upper branch read the same way is ``lam / (1 + alpha) x gamma**...``; (b) the
     paper introduces the function to avoid the soft threshold's deviation from the data (Section
-    2.1), which that reading keeps for large coefficients; (c) measured, it is not better: on the
-    default simulated training set (``auvid simulate``) it beats both hard and soft in truth SNR in
-    3/19/4 % (u/v/w) of the 70 basis x level combinations against 7/27/16 % for this reading, and
-    at the stage's pick both readings give the same SNR within 0.01 dB.
+    2.1), which that reading keeps for large coefficients; (c) measured on the default simulated
+    training set it is not better (docs/method.md, "The other reading of Eq. 4").
 
     Consequences: odd symmetry (``w_hat(-w) = -w_hat(w)``); continuous at ``|w| = lam``;
     ``w_hat - w -> 0`` for ``|w| >> lam`` because ``0 < gamma < 1`` (no soft-threshold bias, like the

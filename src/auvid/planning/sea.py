@@ -105,9 +105,6 @@ class SeaModel:
                 "projection": None if self.geo_origin is None else "equirectangular about geo_origin",
                 "source": self.source}
 
-    def depth_at(self, idx) -> np.ndarray:
-        return self.to_world(idx)[:, 2]
-
 
 def lonlat_to_local(lon, lat, lat0: float, lon0: float):
     x = np.radians(np.asarray(lat, float) - lat0) * EARTH_RADIUS_M

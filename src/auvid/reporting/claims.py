@@ -151,10 +151,6 @@ def _truthy(series: pd.Series) -> pd.Series:
     return series.map(lambda v: str(v).strip().lower() in ("true", "1", "1.0", "yes"))
 
 
-def _pct(x: float) -> str:
-    return f"{x:+.0%}" if math.isfinite(x) else ("+inf" if x > 0 else "-inf" if x < 0 else "n/a")
-
-
 def _below(x: float, whose: str) -> str:
     """A relative reduction as words: 0.2 -> '20 % below DTCN's'."""
     if not math.isfinite(x):

@@ -261,8 +261,8 @@ def run_grid(b: BenchmarkSettings, progress=None) -> list[RunResult]:
     order; ``progress(done, total)`` is called after every run.
 
     Each process does its linear algebra (CMA-ES's eigendecompositions, the rotations) on one
-    BLAS thread: with a thread pool per process on a shared 2-core machine a 30 x 30 ``eigh``
-    took 15 ms instead of 0.2 ms.
+    BLAS thread: a BLAS thread pool in every process oversubscribes the cores, and the small
+    products then wait on each other.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor

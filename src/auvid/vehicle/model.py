@@ -142,15 +142,6 @@ def hydrodynamic_coefficients(params: VehicleParams) -> dict[str, float]:
     return theta
 
 
-def lift_coefficients(params: VehicleParams) -> dict[str, float]:
-    """The body + fin lift part of each speed-coupled coefficient (published total minus C_A part)."""
-    ca = dict.fromkeys(TERM_NAMES, 0.0)
-    slots = {(dof, min(i, j), max(i, j)): name for name, dof, kind, i, j in TERMS if kind == "prod"}
-    for key, value in _bilinear_parts(params.added_mass_matrix()).items():
-        ca[slots[key]] += value
-    return {name: float(value) - ca[name] for name, value in params.speed_coupled.items()}
-
-
 def restoring(eta, weight: float, buoyancy: float, r_g, r_b) -> np.ndarray:
     """g(eta), gravity and buoyancy in the body frame (Fossen 2021, Eq. 4.6)."""
     eta = np.asarray(eta, dtype=float)
