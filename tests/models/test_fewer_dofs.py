@@ -212,7 +212,6 @@ def test_train_on_a_ship_asks_no_tuned_values_for_the_dofs_it_lacks(tiny_study, 
     import warnings
 
     import pandas as pd
-
     from synthetic import tiny_cfg
 
     from auvid.stages import train
