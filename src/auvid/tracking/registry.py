@@ -18,6 +18,11 @@ are made with ``MlflowClient.create_model_version(source=<artifact URI of the fo
     model = load_registered_dtcn("models:/auvid-dtcn-u@champion")
     model, info = load_registered_dtcn("auvid-dtcn-u", version=3, with_info=True)
 
+The training stage logs its DTCNs with ``log_dtcn_versions`` (one nested run per DTCN, its weights
+registered as a version tagged with method and seed) and the evaluation stage points the
+``champion`` alias with ``set_champions``; both read ``FitResult`` fields and the
+``train.registry`` config, and open runs through :mod:`auvid.tracking.runs`.
+
 Module level imports stay light (no mlflow, no torch): ``auvid.tracking`` re-exports this module.
 """
 
@@ -29,6 +34,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from auvid.tracking.runs import log_metric_history, log_metrics, log_params, nested_run, setup
 
 FORMAT = "auvid-dtcn-weights/1"
 # what loading needs besides auvid, recorded in model.json (no environment inference)
@@ -94,6 +101,32 @@ def log_dtcn(result, data, method: str, data_hash: str, name: str,
                            registered_model_name=registered_model_name, info=info, tags=tags)
 
 
+def log_dtcn_versions(cfg, results: dict, datas: dict, data_hash: str) -> None:
+    """Every DTCN of ``results`` ({(method, seed): [FitResult]}) in a nested run, its weights
+    logged and registered (``train.registry.register``) as a version of ``<study>-dtcn-<dof>``
+    tagged with its method and seed (``log_dtcn``: no pickle). The ``champion`` alias is set
+    later (``set_champions``)."""
+    register = bool(cfg.train.registry.register)
+    for (method, seed), res in results.items():
+        if not isinstance(res, list):
+            continue
+        data = datas["plain" if "+mirror" not in method else "+mirror"]
+        for r in res:
+            with nested_run(cfg, "train", f"{method}-s{seed}-{r.dof}",
+                            tags={"method": method, "seed": seed, "dof": r.dof,
+                                  "data_hash": data_hash}):
+                log_params({**r.hparams, "method": method, "seed": seed, "dof": r.dof,
+                            "epochs_run": r.epochs, "simulation": r.simulation_mode})
+                log_metrics({"es_rmse_target": r.val_rmse, "train_wall_s": r.wall_s,
+                             "windows_per_s": r.windows_per_s,
+                             "simulation_kept": r.simulation_kept})
+                log_metric_history("val_loss", r.history)
+                log_metric_history("simulation_val_rmse", r.simulation_history)
+                log_dtcn(r, data, method, data_hash, name=f"{method}-s{seed}-{r.dof}",
+                         registered_model_name=f"{cfg.study_name}-dtcn-{r.dof}" if register
+                         else None, tags={"method": method, "seed": seed})
+
+
 def _register(name: str, source: str, run_id: str, tags: Mapping[str, Any]):
     from mlflow.exceptions import MlflowException
 
@@ -130,6 +163,21 @@ def point_alias(name: str, alias: str, tags: Mapping[str, Any]) -> str | None:
     version = str(max(match, key=lambda v: int(v.version)).version)
     set_model_alias(name, alias, version)
     return version
+
+
+def set_champions(cfg, choice: dict[str, tuple[str, int]]) -> dict[str, str]:
+    """Point ``train.registry.alias`` of each DOF's registered model at the version of the chosen
+    (method, seed); returns {dof: "name vN"}. Versions are found by their tags."""
+    if not cfg.train.registry.register:
+        return {}
+    setup(cfg)
+    out = {}
+    for dof, (method, seed) in choice.items():
+        name = f"{cfg.study_name}-dtcn-{dof}"
+        version = point_alias(name, str(cfg.train.registry.alias), {"method": method, "seed": seed})
+        if version is not None:
+            out[dof] = f"{name} v{version}"
+    return out
 
 
 def model_uri(uri_or_name: str, alias: str | None = None, version: str | int | None = None) -> str:
