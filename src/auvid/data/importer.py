@@ -13,6 +13,11 @@ radians, then the signal's own consistency
 (``check_consistency``): each Euler angle against the integral of its rates, the heading against
 the course over ground of the x, y track, and the speed against the track's length. A unit the
 signals contradict is an error naming the column and the unit that fits.
+
+This module reads and converts the logs; the units and the magnitude checks live in
+``auvid.data.units``, the consistency checks in ``auvid.data.consistency``, and the settings in
+``auvid.data.import_settings`` (``ImportSettings`` is re-exported here, where
+``auvid.settings.SCHEMAS`` and the import stage name it).
 """
 
 from __future__ import annotations
@@ -20,159 +25,28 @@ from __future__ import annotations
 import fnmatch
 import re
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
 
 import numpy as np
 
+from auvid.data.consistency import check_consistency
+from auvid.data.import_settings import ImportSettings, TextFormat
 from auvid.data.schema import COLUMNS, ETA, NU, RUDDERS, DatasetError, Manifest, TestInfo
+from auvid.data.units import (
+    EARTH_VELOCITY,
+    QUANTITY,
+    SOG_COG,
+    SOURCES,
+    check_heading_wraps,
+    check_plausible,
+    unit_factor,
+)
 
-_DEG = np.pi / 180.0
-# unit -> factor to SI, per quantity (a leading '-' in a configured unit flips the sign)
-UNIT_FACTORS: dict[str, dict[str, float]] = {
-    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "min": 60.0, "h": 3600.0},
-    "speed": {"m/s": 1.0, "kn": 1852.0 / 3600.0, "km/h": 1 / 3.6, "cm/s": 0.01, "mm/s": 0.001,
-              "ft/s": 0.3048, "mph": 0.44704},
-    "rate": {"rad/s": 1.0, "deg/s": _DEG, "deg/min": _DEG / 60.0, "rad/min": 1 / 60.0,
-             "deg/h": _DEG / 3600.0},
-    "length": {"m": 1.0, "cm": 0.01, "mm": 0.001, "km": 1000.0, "ft": 0.3048, "nmi": 1852.0},
-    "angle": {"rad": 1.0, "deg": _DEG},
-    "shaft": {"rps": 1.0, "rpm": 1 / 60.0, "rad/s": 1 / (2 * np.pi), "hz": 1.0},
-}
-# spellings seen in real logs -> the names above
-UNIT_ALIASES = {"sec": "s", "second": "s", "seconds": "s", "msec": "ms", "µs": "us",
-                "hr": "h", "hour": "h", "mps": "m/s", "m/sec": "m/s", "knot": "kn",
-                "knots": "kn", "kt": "kn", "kts": "kn", "kph": "km/h", "kmh": "km/h",
-                "fps": "ft/s", "dps": "deg/s", "°/s": "deg/s", "degree/s": "deg/s",
-                "degrees/s": "deg/s", "deg/sec": "deg/s", "°/min": "deg/min", "dpm": "deg/min",
-                "degrees/min": "deg/min", "rad/sec": "rad/s", "°": "deg", "degree": "deg",
-                "degrees": "deg", "radian": "rad", "radians": "rad", "nm": "nmi",
-                "rev/s": "rps", "r/s": "rps", "rev/min": "rpm", "r/min": "rpm", "1/s": "hz"}
-# schema columns and the velocity sources that are converted to body u, v (w)
-QUANTITY = {"t": "time", "u": "speed", "v": "speed", "w": "speed", "p": "rate", "q": "rate",
-            "r": "rate", "x": "length", "y": "length", "z": "length", "phi": "angle",
-            "theta": "angle", "psi": "angle", "delta1": "angle", "delta2": "angle", "n": "shaft",
-            "vn": "speed", "ve": "speed", "vd": "speed", "sog": "speed", "cog": "angle"}
-EARTH_VELOCITY = ("vn", "ve", "vd")  # NED velocity over ground, rotated to the body frame
-SOG_COG = ("sog", "cog")  # speed and course over ground, rotated to the body frame
-SOURCES = EARTH_VELOCITY + SOG_COG
-# Largest plausible magnitude in SI for a manoeuvring log; beyond it the declared unit is suspect.
-PLAUSIBLE_SI = {"speed": 20.0, "rate": 3.5, "phi": np.pi / 2, "theta": np.pi / 2 + 0.1,
-                "delta1": 1.0, "delta2": 1.0}
-_HINT = {"angle": "deg", "rate": "deg/s", "speed": "cm/s or km/h"}
 TEXT_SUFFIXES = (".csv", ".txt", ".dat", ".tsv")
 LOG_SUFFIXES = TEXT_SUFFIXES + (".parquet", ".pq")
 CUT_NEIGHBOURS = 10  # rows before a text log's last row that it is compared with
 CUT_Z = 10.0  # robust z-score of the last row's step beyond which its value counts as cut off
 CUT_FLOOR = 1e-3  # ... and beyond this fraction of the column's magnitude (a constant column)
-
-
-def _normalise_unit(unit: str) -> tuple[float, str]:
-    """(sign, canonical name) of a configured unit such as '-deg/s' or 'Knots'."""
-    text = str(unit).strip()
-    sign = -1.0 if text.startswith("-") else 1.0
-    name = text.lstrip("+-").strip().lower().replace(" ", "")
-    return sign, UNIT_ALIASES.get(name, name)
-
-
-def unit_factor(col: str, unit: str | None) -> float:
-    """Factor from ``unit`` of schema column ``col`` to SI (None: the column is in SI)."""
-    if unit is None:
-        return 1.0
-    sign, name = _normalise_unit(unit)
-    return sign * UNIT_FACTORS[QUANTITY[col]][name]
-
-
-@dataclass(frozen=True)
-class TextFormat:
-    """How text logs are read: separator (None: ',' for .csv, '\\t' for .tsv, whitespace for
-    .txt/.dat), lines to skip before the header, and column names for a file without a header."""
-
-    sep: str | None
-    skip_rows: int
-    names: tuple[str, ...] | None
-
-    def check(self) -> None:
-        if self.skip_rows < 0:
-            raise ValueError(f"text.skip_rows = {self.skip_rows} must be >= 0")
-        if self.names is not None and len(set(self.names)) != len(self.names):
-            raise ValueError(f"text.names {list(self.names)} lists a name twice")
-
-
-@dataclass(frozen=True)
-class ConsistencySettings:
-    """Checks of the declared units against the signals themselves (``check_consistency``)."""
-
-    enabled: bool
-    min_correlation: float  # a pair is judged only when its signals correlate at least this much
-    max_ratio: float  # an angle may change at most this factor more/less than its rates say
-    max_speed_ratio: float  # track length vs integrated speed (currents make them differ)
-    min_course_change_deg: float  # the track must turn this much before the heading is judged
-    min_angle_change_deg: float  # an angle or its rates' integral must span this much
-
-    def check(self) -> None:
-        if not 0.0 < self.min_correlation <= 1.0:
-            raise ValueError(f"consistency.min_correlation = {self.min_correlation}: in (0, 1]")
-        for key in ("max_ratio", "max_speed_ratio"):
-            if not getattr(self, key) > 1.0:
-                raise ValueError(f"consistency.{key} = {getattr(self, key)} must be > 1")
-        for key in ("min_course_change_deg", "min_angle_change_deg"):
-            if not getattr(self, key) > 0:
-                raise ValueError(f"consistency.{key} must be positive")
-
-
-@dataclass(frozen=True)
-class ImportSettings:
-    """The ``importer`` section (conf/importer/default.yaml documents every key)."""
-
-    input_dir: str
-    output_dir: str
-    pattern: str
-    vehicle: str
-    columns: dict[str, str | None]  # schema column -> log column (None: the schema name)
-    units: dict[str, str | None]  # schema column -> unit of the log column (None: SI)
-    fill: dict[str, float | None]  # constant for an absent non-DOF column (None: required)
-    text: TextFormat
-    time_step_s: float | None  # rebuild t = k * step (the logged stamps rounded or absent)
-    sample_rate_hz: float | None  # resample every log to this rate (None: keep)
-    irregular: Literal["resample", "refuse"]
-    irregular_tolerance: float
-    truncated_last_row: Literal["drop", "error"]  # a text log's last row cut off mid-row
-    min_rows: int
-    default_split: Literal["train", "validation"]
-    consistency: ConsistencySettings
-    tests: dict[str, dict[str, Any]]  # per-file overrides by stem
-    figures: bool
-
-    def check(self) -> None:
-        for key in ("columns", "units", "fill"):
-            bad = [c for c in getattr(self, key) if c not in QUANTITY]
-            if bad:
-                raise ValueError(f"{key}: unknown column(s) {bad} (known: {list(QUANTITY)})")
-        for col, unit in self.units.items():
-            if unit is None:
-                continue
-            table = UNIT_FACTORS[QUANTITY[col]]
-            if _normalise_unit(unit)[1] not in table:
-                raise ValueError(f"units.{col} = {unit!r}: not one of {list(table)} "
-                                 "(a leading '-' flips the sign)")
-        dofs = [c for c, v in self.fill.items() if v is not None and c in NU + SOURCES + ("t",)]
-        if dofs:
-            raise ValueError(f"fill.{dofs[0]}: velocities and time are never filled (a DOF the "
-                             "logs lack is recorded as absent in the manifest)")
-        if self.time_step_s is not None and not self.time_step_s > 0:
-            raise ValueError(f"time_step_s = {self.time_step_s}: must be positive")
-        if self.sample_rate_hz is not None and not self.sample_rate_hz > 0:
-            raise ValueError(f"sample_rate_hz = {self.sample_rate_hz}: must be positive")
-        if self.min_rows < 2:
-            raise ValueError(f"min_rows = {self.min_rows}: must be >= 2")
-        if not 0 < self.irregular_tolerance < 1:
-            raise ValueError(f"irregular_tolerance = {self.irregular_tolerance}: in (0, 1)")
-
-    def source(self, col: str) -> str:
-        """The log column that holds schema column ``col``."""
-        return self.columns.get(col) or col
 
 
 def infer_kind_split(stem: str, default_split: str) -> tuple[str, str]:
@@ -243,10 +117,10 @@ def convert_log(frame, path: Path, settings: ImportSettings):
     if missing:
         raise DatasetError(f"{where}: missing required column(s) {missing}; map them in "
                            "importer.columns or give a constant in importer.fill")
-    _check_plausible(out, where, settings)
+    check_plausible(out, where, settings)
     _check_time(out["t"], where, settings)
     if "psi" in logged:
-        _check_heading_wraps(out, where, settings)
+        check_heading_wraps(out, where, settings)
     out["psi"] = np.unwrap(out["psi"])  # headings logged in [0, 360) jump; the schema's psi is continuous
     checks = check_consistency(out, logged, where, settings) if settings.consistency.enabled else {}
     out, note = _regularise(out, where, settings)
@@ -456,215 +330,6 @@ def _check_time(t: np.ndarray, where: str, settings: ImportSettings) -> None:
                 if kind == "duplicated" else "")
         raise DatasetError(f"{where}: time {settings.source('t')!r} is {kind} at row "
                            f"{int(bad[0]) + 1} (t = {t[bad[0]]:g} then {t[bad[0] + 1]:g}){hint}")
-
-
-def _check_plausible(values: dict[str, np.ndarray], where: str, settings: ImportSettings) -> None:
-    for col, data in values.items():
-        q = QUANTITY[col]
-        limit = PLAUSIBLE_SI.get(col, PLAUSIBLE_SI.get(q))
-        if limit is None or col in SOURCES:
-            continue
-        bad = np.flatnonzero(np.abs(data) > limit)
-        if bad.size:
-            unit = settings.units.get(col) or next(iter(UNIT_FACTORS[q]))
-            row = int(bad[0])
-            raw = data[row] / unit_factor(col, settings.units.get(col))
-            raise DatasetError(
-                f"{where}: column {settings.source(col)!r} ({col}) = {raw:g} {unit} at row {row} is "
-                f"implausible (|{col}| > {limit:.3g} SI); is the unit {_HINT.get(q, 'wrong')}? "
-                f"set importer.units.{col}")
-
-
-def _check_heading_wraps(out, where: str, settings: ImportSettings) -> None:
-    """A heading declared in rad that jumps by about 360 between two rows is wrapped in degrees."""
-    factor = unit_factor("psi", settings.units.get("psi"))
-    if abs(factor) != 1.0:
-        return
-    jumps = np.flatnonzero(np.abs(np.abs(np.diff(out["psi"])) - 360.0) < 20.0)
-    if jumps.size:
-        k = int(jumps[0])
-        raise DatasetError(f"{where}: column {settings.source('psi')!r} (psi, declared rad) jumps "
-                           f"from {out['psi'][k]:g} to {out['psi'][k + 1]:g} at row {k + 1}: a "
-                           "heading wrapped in degrees; set importer.units.psi: deg")
-
-
-# ---- consistency of the declared units with the signals ------------------------------------------
-
-def _cumtrapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
-
-
-def _slope(change: np.ndarray, predictor: np.ndarray, min_corr: float) -> tuple[float, float] | None:
-    """Least-squares factor s with change ~ s * predictor (both start at 0), and their correlation;
-    None when the pair carries no information (constant, or correlation below ``min_corr``)."""
-    if np.ptp(change) <= 0 or np.ptp(predictor) <= 0:
-        return None
-    corr = float(np.corrcoef(predictor, change)[0, 1])
-    if not abs(corr) >= min_corr:
-        return None
-    return float(predictor @ change / (predictor @ predictor)), corr
-
-
-def _unit_fixes(ratio: float, fixes: list[tuple[str, bool]], settings: ImportSettings):
-    """The single unit changes that bring ``ratio`` nearest 1, as [(column, new unit)].
-
-    ``fixes`` lists (column, in_numerator): changing a numerator column's unit scales the ratio by
-    new/declared, a denominator column's by declared/new. Changes that fit equally well (psi in
-    deg, or r in rad/s) are all returned: the signals cannot tell them apart.
-    """
-    found = []
-    for col, numerator in fixes:
-        declared = settings.units.get(col)
-        sign, name = _normalise_unit(declared) if declared else (1.0, None)
-        table = UNIT_FACTORS[QUANTITY[col]]
-        old = table[name] if name else 1.0
-        for unit, new in table.items():
-            if new == old:
-                continue
-            fixed = ratio * (new / old if numerator else old / new)
-            found.append((abs(np.log(fixed)), col, ("-" if sign < 0 else "") + unit))
-    if not found:
-        return []
-    best = min(f[0] for f in found)
-    if best > np.log(settings.consistency.max_ratio):
-        return []
-    return [(col, unit) for err, col, unit in found if err <= best + 0.02]
-
-
-def _declared(settings: ImportSettings, col: str) -> str:
-    return settings.units.get(col) or next(iter(UNIT_FACTORS[QUANTITY[col]]))
-
-
-def _unit_error(where: str, settings: ImportSettings, col: str, ratio: float, what: str,
-                against: str, fixes: list[tuple[str, bool]]) -> DatasetError:
-    head = (f"{where}: column {settings.source(col)!r} ({col}, declared {_declared(settings, col)}) "
-            f"{what} {ratio:.3g} times as much as {against}")
-    if ratio < 0:
-        return DatasetError(f"{head}: opposite signs; flip one with a '-' before its unit, e.g. "
-                            f"importer.units.{col}: -{_declared(settings, col)}")
-    found = _unit_fixes(ratio, fixes, settings)
-    if not found:
-        return DatasetError(f"{head}: the units disagree; check "
-                            + " and ".join(f"importer.units.{c}" for c, _ in fixes))
-    return DatasetError(f"{head}: the units disagree; is "
-                        + ", or ".join(f"{c} in {u.lstrip('-')}" for c, u in found) + "? set "
-                        + " or ".join(f"importer.units.{c}: {u}" for c, u in found))
-
-
-def _rate_source(settings: ImportSettings, col: str) -> str:
-    return f"the integral of {settings.source(col)!r} ({col}, declared {_declared(settings, col)})"
-
-
-def check_consistency(values: dict[str, np.ndarray], logged: set[str], where: str,
-                      settings: ImportSettings) -> dict[str, float]:
-    """Judge the declared units by the signals; return the measured factors (1 = consistent).
-
-    * psi against the course over ground of the x, y track (course = psi + beta, beta = atan2(v, u)
-      for a vehicle in still water) - independent of every angle unit;
-    * phi, theta, psi against the integrals of their rates, Theta_dot = T(Theta) omega
-      (Fossen 2021, Eq. 2.28-2.29; absent rates count as 0);
-    * the length of the track (x, y, and z when logged) against the integral of the speed
-      |(u, v, w)|.
-
-    A pair is judged only when it carries information (enough turning, ``min_course_change_deg``
-    or ``min_angle_change_deg``, and a correlation of at least ``min_correlation``). Raises ``DatasetError`` naming the column and the unit that
-    would reconcile it when a factor is beyond ``consistency.max_ratio`` (``max_speed_ratio``).
-    """
-    from auvid.vehicle.kinematics import Tzyx
-
-    c = settings.consistency
-    t = values["t"]
-    checks: dict[str, float] = {}
-    confirmed: set[str] = set()
-    track = _track(values, logged)
-    if track is not None and "psi" in logged and {"u", "v"} <= set(values):
-        idx, course = track
-        mid = (idx[1:] + idx[:-1]) // 2
-        drift = np.arctan2(values["v"][mid], values["u"][mid])
-        turned = np.ptp(course) >= np.deg2rad(c.min_course_change_deg)
-        if turned and {"u", "v"} <= logged:
-            _check_velocity_frame(drift, course, values["psi"][mid], where, settings)
-        pred = values["psi"][mid] + np.unwrap(drift)
-        if turned:
-            fit = _slope(course - course[0], pred - pred[0], c.min_correlation)
-            if fit is not None:
-                checks["psi~track"] = ratio = 1.0 / fit[0]
-                if not 1 / c.max_ratio <= ratio <= c.max_ratio:
-                    raise _unit_error(where, settings, "psi", ratio, "turns",
-                                      "the course over ground of the x, y track", [("psi", True)])
-                confirmed.add("psi")  # its unit is settled: a disagreeing rate is the rate's
-    zeros = np.zeros_like(t)
-    omega = np.stack([values.get(k, zeros) for k in ("p", "q", "r")], axis=1)
-    rates = np.einsum("kij,kj->ki", Tzyx(values["phi"], values["theta"]), omega)
-    for i, (angle, rate) in enumerate((("phi", "p"), ("theta", "q"), ("psi", "r"))):
-        if angle not in logged or rate not in logged:
-            continue
-        change, integral = values[angle] - values[angle][0], _cumtrapz(rates[:, i], t)
-        if max(np.ptp(change), np.ptp(integral)) < np.deg2rad(c.min_angle_change_deg):
-            continue  # too little motion to judge against the sensor noise and drift
-        fit = _slope(change, integral, c.min_correlation)
-        if fit is None:
-            continue
-        checks[f"{angle}~{rate}"] = fit[0]
-        if not 1 / c.max_ratio <= fit[0] <= c.max_ratio:
-            fixes = [(angle, True), (rate, False)]
-            raise _unit_error(where, settings, angle, fit[0], "changes",
-                              _rate_source(settings, rate), [f for f in fixes if f[0] not in confirmed])
-    if track is not None and "u" in values:
-        idx, _ = track
-        axes = ("x", "y", "z") if "z" in logged else ("x", "y")
-        length = float(np.sum(np.sqrt(sum(np.diff(values[a][idx]) ** 2 for a in axes))))
-        speed = np.sqrt(sum(values[k] ** 2 for k in ("u", "v", "w") if k in values))
-        distance = _cumtrapz(speed, t)
-        travelled = float(distance[idx[-1]] - distance[idx[0]])
-        if travelled > 0 and length > 0:
-            checks["track~speed"] = ratio = length / travelled
-            if not 1 / c.max_speed_ratio <= ratio <= c.max_speed_ratio:
-                src = "u" if "u" in logged else ("vn" if settings.columns.get("vn") else "sog")
-                raise _unit_error(where, settings, "x", ratio, "travels",
-                                  f"the integral of the speed from {settings.source(src)!r} "
-                                  f"({src}, declared {_declared(settings, src)})",
-                                  [("x", True), (src, False)])
-    return checks
-
-
-def _check_velocity_frame(angle, course, psi, where: str, settings: ImportSettings) -> None:
-    """Body u, v point at the drift angle beta = course - psi; earth-frame velocities point along
-    the course itself. Velocities that follow the course, not the heading, are in the earth frame."""
-    def rms(a):
-        return float(np.sqrt(np.mean(np.angle(np.exp(1j * a)) ** 2)))
-
-    body, earth = rms(angle - (course - psi)), rms(angle - course)
-    # earth-frame velocities follow the course's turning (a wrong heading unit makes the body
-    # hypothesis fail too, but then the velocities' direction does not follow the course)
-    if earth < 0.5 * body and earth < 0.5 * float(np.std(course)):
-        u, v = settings.source("u"), settings.source("v")
-        raise DatasetError(
-            f"{where}: columns {u!r}, {v!r} (u, v) point along the course over ground of the x, y "
-            f"track (RMS {np.rad2deg(earth):.3g} deg off it) instead of relative to the heading "
-            f"(RMS {np.rad2deg(body):.3g} deg off the drift angle): they are earth-frame velocities; "
-            f"map them as importer.columns.vn: {u} and importer.columns.ve: {v} (north, east) "
-            "and set importer.columns.u and .v to null")
-
-
-def _track(values: dict[str, np.ndarray], logged: set[str]):
-    """Rows picked at even arc-length steps along the logged x, y track and the course over ground
-    between them (unwrapped, rad); None without a usable track. Steps of 1/100 of the track keep
-    rounded positions (e.g. 3 significant digits) from dominating the course."""
-    if not {"x", "y"} <= logged:
-        return None
-    x, y = values["x"], values["y"]
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
-    if arc[-1] <= 0:
-        return None
-    steps = min(100, len(x) // 5)
-    if steps < 10:
-        return None
-    idx = np.unique(np.searchsorted(arc, np.linspace(0.0, arc[-1], steps + 1)).clip(0, len(x) - 1))
-    if idx.size < 10:
-        return None
-    course = np.unwrap(np.arctan2(np.diff(y[idx]), np.diff(x[idx])))
-    return idx, course
 
 
 def _regularise(values: dict[str, np.ndarray], where: str, settings: ImportSettings):
