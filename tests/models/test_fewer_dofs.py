@@ -124,26 +124,26 @@ def test_the_four_dof_dataset_reads_back_with_its_dofs(tiny_study, tiny_tables):
 
 def test_tune_studies_only_the_dofs_the_data_have(tiny_study, tiny_tables):
     from auvid.config import ConfigError
-    from auvid.stages.tune import settings
+    from auvid.tuning.matrix import tune_settings
     from auvid.tuning.study import key_parts
 
     _four_dof(tiny_study, tiny_tables)
     HOLD = "tune.objective.holdout=[turn_15]"  # a training test of the tiny dataset
-    t, model, _ = settings(compose(["paths.denoised=data/four", HOLD]))
+    t, model, _ = tune_settings(compose(["paths.denoised=data/four", HOLD]))
     assert t.dofs == ("u", "v", "p", "r") and model.inputs == ("u", "v", "p", "r", "phi", "delta1")
     # the 6-DOF data: every DOF, and the studies' key of the listed inputs (the same studies)
-    t6, auto, train = settings(compose([HOLD]))
-    _, listed, _ = settings(compose([HOLD, "model.inputs=[" + ",".join(SIX) + "]"]))
+    t6, auto, train = tune_settings(compose([HOLD]))
+    _, listed, _ = tune_settings(compose([HOLD, "model.inputs=[" + ",".join(SIX) + "]"]))
     assert t6.dofs == tuple(NU) and auto.inputs == tuple(SIX)
     assert key_parts(t6, auto, train, "h") == key_parts(t6, listed, train, "h")
     with pytest.raises(ConfigError, match="tune.only_dof='w': .*data/four/manifest.json has DOFs"):
-        settings(compose(["paths.denoised=data/four", HOLD, "tune.only_dof=w"]))
-    from auvid.stages.tune import _dtcn_objective
+        tune_settings(compose(["paths.denoised=data/four", HOLD, "tune.only_dof=w"]))
+    from auvid.tuning.matrix import dtcn_objective
 
-    t9, model9, train9 = settings(compose(["paths.denoised=data/four", "tune.objective.holdout=[zz_9]"]))
+    t9, model9, train9 = tune_settings(compose(["paths.denoised=data/four", "tune.objective.holdout=[zz_9]"]))
     with pytest.raises(ConfigError, match=r"tune.objective.holdout: \['zz_9'\] are not training "
                                           "tests of .*data/four/manifest.json"):
-        _dtcn_objective(t9, model9, train9, tiny_study / "data/four")
+        dtcn_objective(t9, model9, train9, tiny_study / "data/four")
 
 
 def test_state_figures_show_the_dofs_modelled_and_the_angles_they_drive(tmp_path, monkeypatch):

@@ -9,7 +9,7 @@ import sys
 import time
 
 from auvid.config import compose
-from auvid.stages.tune import open_studies, settings, tune_studies
+from auvid.tuning.matrix import open_studies, tune_settings, tune_studies
 
 
 def bowl(params: dict, dof: str) -> float:
@@ -27,7 +27,7 @@ def objective(sleep_s: float):
 
 def main(sleep_s: float, overrides: list[str], worker: bool = False):
     cfg = compose(overrides)
-    t, model, train = settings(cfg)
+    t, model, train = tune_settings(cfg)
     handles, folder = open_studies(cfg, t, model, train)
     tune_studies(cfg, t, model, train, handles, folder, worker=worker, objective=objective(sleep_s))
     return cfg, t, handles
