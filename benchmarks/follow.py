@@ -121,8 +121,8 @@ def stage_batch(models, follow, currents, state0, sim_s: float, route_s: float) 
     """The follow stage's grouped learned plant stepped bare for ``sim_s`` simulated seconds:
     per-method stacks (now) and one stack of every ensemble (before), 1 and 2 threads."""
     from auvid.control.plants import learned_members, learned_plant
-    from auvid.models.dtcn import StackedDTCN
     from auvid.models.ensemble import load_predictor
+    from auvid.models.stack import StackedDTCN
 
     members = learned_members(follow, models, log=lambda *a: None)
     if not members:

@@ -147,7 +147,8 @@ def conv_ceiling(threads: int, batch: int, repeat: int = 20) -> float:
     import torch
     from torch.nn.functional import conv1d, pad
 
-    from auvid.models.dtcn import DTCN, DTCNBatch
+    from auvid.models.dtcn import DTCN
+    from auvid.models.stack import DTCNBatch
 
     torch.set_num_threads(threads)
     torch.manual_seed(0)

@@ -14,8 +14,8 @@ from auvid.models.dtcn import (
     DTCNConfig,
     ResidualBlock,
     SelfAttention,
-    StackedDTCN,
 )
+from auvid.models.stack import StackedDTCN
 
 CFG = DTCNConfig(n_inputs=10, window=12, filters=16, neurons=8, keys=4)
 
@@ -84,8 +84,8 @@ ENGINE_CASES = [
 @pytest.mark.parametrize("batch", [1, 4])
 @pytest.mark.parametrize(("settings", "sizes"), ENGINE_CASES)
 def test_numpy_engine_equals_the_models_one_by_one(settings, sizes, batch):
-    from auvid.models.dtcn import stack_weights
     from auvid.models.engine import NumpyDTCN
+    from auvid.models.stack import stack_weights
 
     torch.manual_seed(2)
     models = [DTCN(DTCNConfig(10, 10, **settings, neurons=n, keys=k)).eval() for n, k in sizes]
@@ -104,8 +104,8 @@ def test_numpy_engine_equals_the_models_one_by_one(settings, sizes, batch):
 
 
 def test_engine_runs_each_gru_over_its_own_units_and_its_gates_stay_within_float32():
-    from auvid.models.dtcn import stack_weights
     from auvid.models.engine import NumpyDTCN, _sigmoid, _tanh
+    from auvid.models.stack import stack_weights
 
     torch.manual_seed(4)
     sizes = [(5, 2), (12, 3), (9, 4)]

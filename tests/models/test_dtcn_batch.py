@@ -8,7 +8,8 @@ import copy
 import pytest
 import torch
 
-from auvid.models.dtcn import DTCN, DTCNBatch, DTCNConfig, stack_weights, stacked_forward
+from auvid.models.dtcn import DTCN, DTCNConfig
+from auvid.models.stack import DTCNBatch, stack_weights, stacked_forward
 
 SIZES = [(5, 3), (9, 7), (4, 2)]  # (neurons, keys): different sizes, so the stack is padded
 W, F = 12, 6

@@ -9,10 +9,11 @@ import torch
 
 from auvid.data.schema import STATE
 from auvid.models.baselines import DTCNPredictor
-from auvid.models.dtcn import DTCN, DTCNBatch, DTCNConfig
+from auvid.models.dtcn import DTCN, DTCNConfig
 from auvid.models.ensemble import EnsemblePlant
 from auvid.models.features import Envelope, Scaler, target_of, windows_of_test
 from auvid.models.rollout import RolloutPlan
+from auvid.models.stack import DTCNBatch
 
 INPUTS = ["u", "v", "w", "p", "q", "r", "phi", "theta", "delta1", "delta2"]
 DOFS = list(STATE[:6])

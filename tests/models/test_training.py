@@ -154,9 +154,9 @@ def test_simulation_phase_keeps_a_members_weights_only_where_its_multi_step_loss
 
 
 def test_rollout_selection_keeps_the_epoch_whose_early_stopping_rollouts_are_best(tiny):
-    from auvid.models.dtcn import StackedDTCN
     from auvid.models.lightning import RolloutLoss
     from auvid.models.rollout import RolloutPlan
+    from auvid.models.stack import StackedDTCN
 
     data, model, fs = tiny
     model = replace(model, dropout=0.0)

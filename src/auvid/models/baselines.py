@@ -64,8 +64,8 @@ class DTCNPredictor:
                  engine: bool = True):
         import torch
 
-        from auvid.models.dtcn import StackedDTCN
         from auvid.models.engine import NumpyDTCN
+        from auvid.models.stack import StackedDTCN
 
         self.name, self.dofs, self.scaler, self.target = name, list(dofs), scaler, target
         self.models = models

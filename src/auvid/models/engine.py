@@ -3,7 +3,7 @@
 A free-running simulation steps one to a few rows thousands of times. At those sizes a forward
 pass is a few dozen small matrix products, and PyTorch's per-operator overhead and its batched
 matrix product on small operands cost more than the arithmetic; NumPy's ``matmul`` on the same
-operands does not. ``NumpyDTCN`` holds the weights of ``auvid.models.dtcn.stack_weights`` rearranged
+operands does not. ``NumpyDTCN`` holds the weights of ``auvid.models.stack.stack_weights`` rearranged
 once for row-major products:
 
 * each TCN convolution is one batched product of the im2col window, ``(G, B*L, k*C) @ (G, k*C,
@@ -190,7 +190,7 @@ class NumpyDTCN:
     Parameters
     ----------
     weights : dict of str to torch.Tensor
-        ``auvid.models.dtcn.stack_weights`` of the M models.
+        ``auvid.models.stack.stack_weights`` of the M models.
     cfgs : list of DTCNConfig
         The M models' settings: common Table 2 settings, each its own ``neurons`` and ``keys``.
     """

@@ -296,7 +296,7 @@ class GroupedDTCNPredictor:
     (default: their method names)."""
 
     def __init__(self, predictors: list, labels: list[str] | None = None):
-        from auvid.models.dtcn import StackedDTCN
+        from auvid.models.stack import StackedDTCN
 
         first = predictors[0]
         for p in predictors[1:]:

@@ -1,6 +1,6 @@
 """Lightning wrappers: batches drawn from precomputed tensors, and the stacked DTCN module.
 
-``StackModule`` trains M DTCNs at once (``auvid.models.dtcn.DTCNBatch``): the loss is the sum of
+``StackModule`` trains M DTCNs at once (``auvid.models.stack.DTCNBatch``): the loss is the sum of
 the models' own losses, and Adam has one parameter group per model (its learning rate and L2
 regularisation), so every model is trained as if alone. The loss is the one-step error of the
 scaled targets (the paper's training) or the multiple-shooting error of H-step rollouts
@@ -15,8 +15,9 @@ import lightning.pytorch as pl
 import numpy as np
 import torch
 
-from auvid.models.dtcn import DTCN, DTCNBatch
+from auvid.models.dtcn import DTCN
 from auvid.models.rollout import RolloutPlan
+from auvid.models.stack import DTCNBatch
 
 
 class TrainingDiverged(RuntimeError):

@@ -286,7 +286,7 @@ EpochCallback = Callable[[EpochEvent], None]
 @dataclass
 class Stack:
     """A stacked training in progress: the specs, their checked hyperparameters, the network
-    (``auvid.models.dtcn.DTCNBatch``) and the per-model results so far."""
+    (``auvid.models.stack.DTCNBatch``) and the per-model results so far."""
 
     specs: list[ModelSpec]
     hparams: list[dict]
@@ -486,7 +486,7 @@ def _run(module, dm, epochs: int, keep, on_epoch=None) -> tuple[float, int]:
 
 def one_step_rmse(models: list, dofs: list[str], data: TrainingData) -> dict[str, float]:
     """One-step early-stopping RMSE of the target per DOF (physical units)."""
-    from auvid.models.dtcn import StackedDTCN
+    from auvid.models.stack import StackedDTCN
 
     err = _one_step_es_rmse(StackedDTCN(models), dofs, data)
     return {d: float(e) for d, e in zip(dofs, err, strict=True)}

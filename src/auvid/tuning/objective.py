@@ -27,8 +27,8 @@ def multi_step_scores(models: list, dofs: list[str], data, horizon: int | None,
     early-stopping tail."""
     import torch
 
-    from auvid.models.dtcn import StackedDTCN
     from auvid.models.rollout import RolloutPlan
+    from auvid.models.stack import StackedDTCN
 
     plan = RolloutPlan.build("dof", dofs, data.inputs, data.dofs, data.scaler, data.target,
                              data.dt)
