@@ -16,11 +16,14 @@ stages:
       - src/auvid/data/figures.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -29,6 +32,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/campaign.py
       - src/auvid/vehicle/kinematics.py
@@ -76,11 +81,14 @@ stages:
       - src/auvid/denoise/thresholds.py
       - src/auvid/denoise/wavelet.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -89,6 +97,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/model.py
@@ -123,11 +133,14 @@ stages:
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -136,6 +149,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/tuning/__init__.py
       - src/auvid/tuning/comparison.py
       - src/auvid/tuning/dbo.py
@@ -174,14 +189,17 @@ stages:
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/lightning.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
       - src/auvid/models/rollout.py
       - src/auvid/models/settings.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/models/training.py
       - src/auvid/progress.py
@@ -193,10 +211,13 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/tuning/__init__.py
       - src/auvid/tuning/dbo.py
       - src/auvid/tuning/figures.py
       - src/auvid/tuning/hpo.py
+      - src/auvid/tuning/matrix.py
       - src/auvid/tuning/objective.py
       - src/auvid/tuning/runner.py
       - src/auvid/tuning/sampler.py
@@ -245,6 +266,7 @@ stages:
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
@@ -252,8 +274,10 @@ stages:
       - src/auvid/models/identify.py
       - src/auvid/models/lightning.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
       - src/auvid/models/rollout.py
       - src/auvid/models/settings.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/models/training.py
       - src/auvid/progress.py
@@ -263,6 +287,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/model.py
@@ -301,12 +327,15 @@ stages:
       - src/auvid/evaluation/run.py
       - src/auvid/evaluation/settings.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
       - src/auvid/models/settings.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -315,6 +344,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/maneuvers.py
@@ -350,11 +381,14 @@ stages:
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/planning/__init__.py
       - src/auvid/planning/bathymetry.py
@@ -374,6 +408,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/model.py
@@ -415,11 +451,14 @@ stages:
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -428,6 +467,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/maneuvers.py
@@ -471,11 +512,14 @@ stages:
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
       - src/auvid/models/baselines.py
+      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/maneuvering.py
+      - src/auvid/models/optim.py
+      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/reporting/__init__.py
@@ -492,6 +536,8 @@ stages:
       - src/auvid/tracking/__init__.py
       - src/auvid/tracking/names.py
       - src/auvid/tracking/registry.py
+      - src/auvid/tracking/runs.py
+      - src/auvid/tracking/tuning_log.py
       - src/auvid/vehicle/__init__.py
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/model.py
