@@ -30,12 +30,13 @@ ENV = "AUVID_VERBOSITY"
 
 @dataclass(frozen=True)
 class ProgressSettings:
-    """``progress`` (conf/config.yaml): how much a stage says while it runs."""
+    """``progress`` (conf/config.yaml, where each key is explained): how much a stage says while
+    it runs."""
 
     verbosity: Verbosity = "normal"
-    interval_s: float = 30.0  # without a terminal: a line at least this often while work goes on
-    every_pct: float = 5.0  # without a terminal: and a line each time this much more is done
-    terminal: Literal["auto", "always", "never"] = "auto"  # bars (tqdm) or plain lines
+    interval_s: float = 30.0
+    every_pct: float = 5.0
+    terminal: Literal["auto", "always", "never"] = "auto"
 
     def check(self, where: str = "progress") -> None:
         if not self.interval_s > 0:
