@@ -133,3 +133,17 @@ def test_stage_without_terminal_prints_plain_bounded_lines(tmp_path):
     assert "optimiser runs:" not in quiet.stderr
     assert quiet.stdout.strip().splitlines() == [quiet.stdout.strip().splitlines()[-1]]
     assert quiet.stdout.startswith("[benchmark-samplers] done in ")
+
+
+def test_extend_plans_more_work_and_the_lines_follow():
+    _plain(every_pct=25)
+    out = io.StringIO()
+    with Progress("follow", "simulated s", 100, unit="sim s", stream=out) as bar:
+        for t in range(1, 101):
+            bar.set(t)
+        bar.extend(200)  # runs sail on past the plan
+        for t in range(101, 151):
+            bar.set(t)
+    lines = out.getvalue().splitlines()
+    assert [ln.split(": ", 1)[1].split(" ")[0] for ln in lines] == [
+        "25/100", "50/100", "75/100", "100/100", "150/200"]

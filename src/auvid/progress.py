@@ -187,6 +187,16 @@ class Progress:
         if pct >= self._last_pct + self._every or now - self._last_t >= self._interval:
             self._line(now)
 
+    def extend(self, total: float) -> None:
+        """Plan more work than at the start (``total`` units in all, never fewer than done)."""
+        if not self.enabled or self._closed:
+            return
+        self.total = max(float(total), self.done)
+        if self._bar is not None:
+            self._bar.total = self.total
+            self._bar.refresh()
+        self._last_pct = math.floor(100.0 * self.done / self.total / self._every) * self._every
+
     def close(self) -> None:
         if not self.enabled or self._closed:
             return
@@ -208,7 +218,7 @@ class Progress:
         now = now or time.perf_counter()
         elapsed = now - self.start
         pct = 100.0 * self.done / self.total
-        rate = self.done / elapsed if elapsed > 0 else 0.0
+        rate = self.done / elapsed if elapsed >= 1.0 else 0.0  # no rate from a blink
         rate_txt = (f"{rate:.3g} {self.unit}/s" if rate >= 1 else
                     f"{rate * 60:.3g} {self.unit}/min" if rate > 0 else f"- {self.unit}/s")
         note = f" | {self.note}" if self.note else ""

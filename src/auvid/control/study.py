@@ -56,6 +56,7 @@ class Setup:
     glide_deg: tuple[float, float] | None  # steepest steady (dive, climb), None: not measured
     problems: list[str]  # route problems (empty: none found)
     time_limit_s: float
+    nominal_s: float = 0.0  # the route's length at cruise speed: about how long a run takes
 
     def params(self) -> dict:
         """The numbers worth a tracking param."""
@@ -89,7 +90,8 @@ def prepare(route: Route, follow: FollowSettings, vehicle: VehicleParams, physic
     problems = check_limits(route, follow, turning_radius, glide, log)
     time_limit = (float(follow.time_limit_s) if follow.time_limit_s is not None else
                   float(follow.time_limit_factor) * route.length_m / vehicle.cruise_speed_mps + 60.0)
-    return Setup(state0, ap, turning_radius, glide, problems, time_limit)
+    nominal = min(route.length_m / vehicle.cruise_speed_mps, time_limit)
+    return Setup(state0, ap, turning_radius, glide, problems, time_limit, nominal)
 
 
 @dataclass
@@ -202,13 +204,21 @@ def sail(route: Route, physics, members: list[tuple], models, follow: FollowSett
 
 @contextlib.contextmanager
 def _sailing(what: str, runs: int, setup: Setup):
-    """A progress bar over the simulated seconds of one batch (up to its time limit: the batch
-    ends earlier once every run has reached the goal); yields ``follow_route``'s ``on_second``."""
+    """A progress bar over the simulated seconds of one batch, planned as the route at cruise
+    speed and extended (up to the time limit) while runs still sail past it; yields
+    ``follow_route``'s ``on_second``."""
     from auvid.progress import Progress
 
-    with Progress("follow", f"{what} ({runs} runs), simulated s", setup.time_limit_s,
+    limit = setup.time_limit_s
+    with Progress("follow", f"{what} ({runs} runs), simulated s", setup.nominal_s or limit,
                   unit="sim s") as bar:
-        yield lambda t, sailing: bar.set(t, note=f"{sailing} of {runs} sailing")
+
+        def on_second(t: float, sailing: int) -> None:
+            if t >= bar.total and bar.total < limit:
+                bar.extend(min(limit, max(t + 1.0, 1.2 * bar.total)))
+            bar.set(t, note=f"{sailing} of {runs} sailing")
+
+        yield on_second
 
 
 def _record(study: FollowStudy, key: tuple, runs: list[FollowRun], wall: float, log) -> None:

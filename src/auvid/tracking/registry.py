@@ -28,6 +28,7 @@ Module level imports stay light (no mlflow, no torch): ``auvid.tracking`` re-exp
 
 from __future__ import annotations
 
+import contextlib
 import json
 import tempfile
 from collections.abc import Mapping
@@ -209,12 +210,29 @@ def load_registered_dtcn(uri_or_name: str, alias: str | None = None,
     from auvid.models.store import INFO, WEIGHTS
 
     uri = model_uri(uri_or_name, alias, version)
-    with tempfile.TemporaryDirectory(prefix="auvid-registered-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="auvid-registered-") as tmp, _no_download_bar():
         folder = Path(mlflow.artifacts.download_artifacts(artifact_uri=uri, dst_path=tmp,
                                                           tracking_uri=tracking_uri))
         _check_format(uri, folder, INFO, WEIGHTS)
         model, info = load_dtcn(folder)
     return (model, info) if with_info else model
+
+
+@contextlib.contextmanager
+def _no_download_bar():
+    """MLflow's per-download progress bar off (two small files: a bar each is noise in a log)."""
+    import os
+
+    key = "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR"
+    before = os.environ.get(key)
+    os.environ[key] = "false"
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = before
 
 
 def _check_format(uri: str, folder: Path, info_name: str, weights_name: str) -> None:
