@@ -80,7 +80,8 @@ def own_data_walkthrough(work: Path, env: dict) -> None:
     (work / "conf/importer/mylogs.yaml").write_text(yaml.safe_dump(mapping, sort_keys=False))
     # 2. import (every log checked) -> data/imported
     out = run(["auvid", "import", "importer=mylogs"], work, env)
-    assert f"[import] {len(LOGS)} tests from data/logs -> data/imported" in out and "MLflow run" in out
+    assert "[import] done in " in out and "MLflow run" in out
+    assert f": {len(LOGS)} tests from data/logs -> data/imported" in out
     # 3. version it and select it (the smoke profile stays selected: `auvid compose study=smoke`)
     run(["dvc", "add", "data/imported"], work, env)
     config = work / "conf/config.yaml"

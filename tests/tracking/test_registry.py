@@ -73,6 +73,7 @@ def test_a_registered_dtcn_loads_in_a_fresh_process_with_the_same_outputs(study_
     code = (
         "import sys, json, numpy as np, torch\n"
         "from auvid.tracking import load_registered_dtcn\n"
+        "torch.set_num_threads(int(sys.argv[4]))  # the parent's: the same reduction order\n"
         "x = torch.as_tensor(np.load('x.npy'))\n"
         "loads = [((sys.argv[1],), {}), ((sys.argv[2],), {'version': sys.argv[3]})]\n"
         "for i, (args, kw) in enumerate(loads):\n"
@@ -83,7 +84,8 @@ def test_a_registered_dtcn_loads_in_a_fresh_process_with_the_same_outputs(study_
         "    json.dump(info, open(f'info{i}.json', 'w'))\n"
         "sys.exit('mlflow.pytorch' in sys.modules)\n")
     # a fresh process on the same store ($MLFLOW_TRACKING_URI of the fixture)
-    done = subprocess.run([sys.executable, "-c", code, f"models:/{name}@champion", name, version],
+    done = subprocess.run([sys.executable, "-c", code, f"models:/{name}@champion", name, version,
+                           str(torch.get_num_threads())],
                           cwd=study_dir, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     for i in (0, 1):
