@@ -1,5 +1,5 @@
 # @package _global_
 # The full default study on 2 CPU cores (reduced budgets); target 30 minutes, measured times in
-# README.md (Measured).
+# benchmarks/README.md.
 study:
   profile: default
