@@ -16,6 +16,7 @@ by ``auvid <stage> --quiet`` / ``--verbose``. Nothing here changes a result, so 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
@@ -60,7 +61,7 @@ def configure(settings: ProgressSettings | None = None, verbosity: str | None = 
             continue
         if value not in LEVELS:
             raise ValueError(f"{source}: verbosity {value!r} is not one of {list(LEVELS)}")
-        s = ProgressSettings(value, s.interval_s, s.every_pct, s.terminal)  # type: ignore[arg-type]
+        s = dataclasses.replace(s, verbosity=value)
     s.check()
     _current = s
     return s
@@ -74,10 +75,6 @@ def configure_from(cfg, verbosity: str | None = None) -> ProgressSettings:
     from auvid.settings import from_section
 
     return configure(from_section(ProgressSettings, section, "progress"), verbosity)
-
-
-def settings() -> ProgressSettings:
-    return _current
 
 
 def level() -> int:
@@ -143,7 +140,6 @@ class Progress:
         self.stream = stream if stream is not None else sys.stderr
         self.start = self._last_t = time.perf_counter()
         self._last_pct = 0.0
-        self.lines = 0
         self._bar = None
         self._closed = False
         s = _current
@@ -172,16 +168,18 @@ class Progress:
         if not self.enabled or self._closed:
             return
         done = min(max(float(done), 0.0), self.total)
+        self.done = done
         if note is not None:
             self.note = note
         if self._bar is not None:
             self._bar.n = done
             if note is not None:
                 self._bar.set_postfix_str(note, refresh=False)
-            self._bar.refresh() if done >= self.total else self._bar.update(0)
-            self.done = done
+            if done >= self.total:
+                self._bar.refresh()  # the last count is always shown
+            else:
+                self._bar.update(0)  # redrawn at most every mininterval
             return
-        self.done = done
         now = time.perf_counter()
         pct = 100.0 * done / self.total
         if pct >= self._last_pct + self._every or now - self._last_t >= self._interval:
@@ -195,7 +193,7 @@ class Progress:
         if self._bar is not None:
             self._bar.total = self.total
             self._bar.refresh()
-        self._last_pct = math.floor(100.0 * self.done / self.total / self._every) * self._every
+        self._last_pct = self._pct_step()
 
     def close(self) -> None:
         if not self.enabled or self._closed:
@@ -228,11 +226,13 @@ class Progress:
 
     def _line(self, now: float) -> None:
         print(self.text(now), file=self.stream, flush=True)
-        self.lines += 1
         self._last_t = now
-        step = self._every
-        self._last_pct = math.floor(100.0 * self.done / self.total / step) * step
+        self._last_pct = self._pct_step()
+
+    def _pct_step(self) -> float:
+        """The percent done, down to a whole ``every_pct`` step (where the next line is due from)."""
+        return math.floor(100.0 * self.done / self.total / self._every) * self._every
 
 
 __all__ = ["LEVELS", "Progress", "ProgressSettings", "configure", "configure_from", "format_duration", "level",
-           "say", "settings", "summary"]
+           "say", "summary"]
