@@ -7,17 +7,25 @@ import pytest
 
 from auvid.reporting import claims as cl
 
+CELLS = (("hzz_10_10", "r"), ("turn_20", "u"), ("vzz_10_10", "q"))
 
-def _accuracy(rmse: dict[str, float], *, seeds=None, extra_rows=()) -> pd.DataFrame:
-    """Free-running Table 6 rows: one moving cell per (test, DOF) with the given RMSE per method."""
+
+def _accuracy(rmse: dict[str, float], *, seeds=None, extra_rows=(), r2=0.5,
+              once=()) -> pd.DataFrame:
+    """Free-running Table 6 rows: one moving cell per (test, DOF) with the given RMSE per method
+    (a value, a function of the seed or a list over ``CELLS``); the methods in ``once`` are trained
+    once: one row per cell, seed empty, in a table whose other methods have ``seeds``."""
     rows = []
     for seed in seeds or [None]:
-        for test, dof in (("hzz_10_10", "r"), ("turn_20", "u"), ("vzz_10_10", "q")):
+        for i, (test, dof) in enumerate(CELLS):
             for method, value in rmse.items():
-                v = value(seed) if callable(value) else value
+                if method in once and seed != (seeds or [None])[0]:
+                    continue
+                v = value(seed) if callable(value) else value[i] if isinstance(value, list) else value
+                s = None if method in once else seed
                 rows.append({"method": method, "mode": "free-running", "test": test, "dof": dof,
-                             "rmse": v, "r2": 0.5, "moves": True, "reference": "truth",
-                             "stop_step": None, **({"seed": seed} if seed is not None else {})})
+                             "rmse": v, "r2": r2, "moves": True, "reference": "truth",
+                             "stop_step": None, **({"seed": s} if seeds else {})})
     rows += list(extra_rows)
     return pd.DataFrame(rows)
 
@@ -206,8 +214,137 @@ def test_following_must_reach_the_goal_at_every_current_in_most_seeds():
 def test_the_committed_tables_give_a_verdict_for_every_claim(repo_root):
     found = cl.check_all(cl.load_tables(repo_root / "reports" / "tables"))
     assert [c.key for c in found] == ["threshold", "basis", "tuning", "samplers", "benchmark",
-                                      "accuracy", "overshoot", "planning", "following"]
-    assert {c.verdict for c in found} <= {cl.HOLDS, cl.FAILS}  # every table is there
+                                      "accuracy", "overshoot", "planning", "following", "hybrid"]
+    paper = [c for c in found if c.key != "hybrid"]
+    assert {c.verdict for c in paper} <= {cl.HOLDS, cl.FAILS}  # every table is there
+    ours = found[-1]  # the committed study trained no hybrid
+    if "hybrid" not in set(cl.load_tables(repo_root / "reports" / "tables")["table6_accuracy"]
+                           ["method"]):
+        assert ours.verdict == cl.NOT_COMPARABLE and ours.reason == "no hybrid model was trained"
     frame = cl.claims_frame(found)
     assert list(frame.columns) == ["key", "where", "claim", "paper", "ours", "verdict", "reason",
                                    "rule", "section"]
+
+
+# -- methods trained once ------------------------------------------------------------------------
+def test_a_method_trained_once_joins_every_seeds_comparison():
+    # SVR trained once (seed empty) beside seeded DTCNs: it is compared in every seed, not dropped
+    table = _accuracy({"dbo-dtcn": lambda s: 0.01 + 0.001 * s, "dtcn": 0.02, "svr": 0.03,
+                       "rf": 0.04}, seeds=[0, 1, 2], once=("svr",))
+    assert table.loc[table["method"] == "svr", "seed"].isna().all()
+    c = cl.beats_baselines({"table6_accuracy": table})
+    assert c.verdict == cl.HOLDS
+    assert "below SVM's (median;" in c.ours and "over 3 seeds" in c.ours
+    assert cl.n_seeds(table) == 3
+    everyone = cl.every_seed(table)
+    assert set(everyone.loc[everyone["method"] == "svr", "seed"]) == {0, 1, 2}
+
+
+def test_a_table_of_runs_all_trained_once_is_one_run():
+    table = _accuracy({"dbo-dtcn": 0.01, "dtcn": 0.02}).assign(seed=None)
+    assert cl.n_seeds(table) == 1
+    assert cl.per_seed(table, lambda g: len(g)).values == (6.0,)
+
+
+def test_the_overshoot_verdict_counts_a_model_trained_once():
+    rows = pd.DataFrame([
+        {"method": "data (denoised)", "seed": None, "test": "zz", "first_osa_error_pct": 0.0,
+         "second_osa_error_pct": 0.0},
+        *({"method": "dbo-dtcn", "seed": s, "test": "zz", "first_osa_error_pct": 10.0,
+           "second_osa_error_pct": 10.0} for s in (0, 1, 2)),
+        {"method": "mechanistic", "seed": None, "test": "zz", "first_osa_error_pct": 1.0,
+         "second_osa_error_pct": 1.0}])
+    c = cl.overshoot_best({"table7_overshoot": rows})
+    assert c.verdict == cl.FAILS and "(best mechanistic)" in c.ours
+
+
+# -- the floor: no model simulates ---------------------------------------------------------------
+def test_where_no_model_simulates_the_ranking_is_not_a_verdict():
+    win = {"dbo-dtcn": 0.01, "dtcn": 0.02, "svr": 0.03, "rf": 0.04}
+    c = cl.beats_baselines({"table6_accuracy": _accuracy(win, r2=-0.4)})
+    assert c.verdict == cl.NO_MODEL_SIMULATES
+    assert "every free-running R2 of dbo-dtcn, dtcn, svr, rf is below 0" in c.reason
+    assert "in all 3 (test, DOF) cells, the highest -0.40" in c.reason
+    assert "by the rule alone: holds" in c.reason and "67% below SVM's" in c.ours
+    assert "`no model simulates`" in c.rule
+    lose = {"dbo-dtcn": 0.02, "dtcn": 0.01}
+    c = cl.tuning_improves({"table6_accuracy": _accuracy(lose, r2=-2.0)})
+    assert c.verdict == cl.NO_MODEL_SIMULATES and "by the rule alone: does not hold" in c.reason
+
+
+def test_one_model_that_simulates_one_cell_lifts_the_floor():
+    win = {"dbo-dtcn": 0.01, "dtcn": 0.02, "svr": 0.03, "rf": 0.04}
+    table = _accuracy(win, r2=-0.4)
+    table.loc[(table["method"] == "rf") & (table["test"] == "turn_20"), "r2"] = 0.1
+    assert cl.beats_baselines({"table6_accuracy": table}).verdict == cl.HOLDS
+    # a model not compared does not lift it; a run stopped early counts as not simulating
+    table = _accuracy(win, r2=-0.4, extra_rows=[
+        {"method": "mechanistic", "mode": "free-running", "test": "turn_20", "dof": "u",
+         "rmse": 0.001, "r2": 0.99, "moves": True, "reference": "truth", "stop_step": None}])
+    assert cl.beats_baselines({"table6_accuracy": table}).verdict == cl.NO_MODEL_SIMULATES
+    stopped = _accuracy(win, r2=-0.4)
+    stopped.loc[stopped["method"] == "rf", ["r2", "stop_step"]] = [0.3, 40]
+    assert cl.beats_baselines({"table6_accuracy": stopped}).verdict == cl.NO_MODEL_SIMULATES
+    # without an R2 column the floor cannot be told: the rule's verdict stands
+    no_r2 = _accuracy(win, r2=-0.4).drop(columns="r2")
+    assert cl.beats_baselines({"table6_accuracy": no_r2}).verdict == cl.HOLDS
+
+
+def test_the_overshoot_floor_reads_the_free_runs_of_the_zigzag_tests():
+    osa = pd.DataFrame([
+        {"method": "data (denoised)", "test": "hzz_10_10", "first_osa_error_pct": 0.0,
+         "second_osa_error_pct": 0.0},
+        {"method": "dbo-dtcn", "test": "hzz_10_10", "first_osa_error_pct": 1.0,
+         "second_osa_error_pct": -3.0},
+        {"method": "dtcn", "test": "hzz_10_10", "first_osa_error_pct": 30.0,
+         "second_osa_error_pct": 40.0}])
+    acc = _accuracy({"dbo-dtcn": 0.01, "dtcn": 0.02}, r2=-1.0)
+    c = cl.overshoot_best({"table7_overshoot": osa, "table6_accuracy": acc})
+    assert c.verdict == cl.NO_MODEL_SIMULATES and "in all 1 (test, DOF) cells" in c.reason
+    # DTCN simulates the turn, not the zigzag: the floor stands; it simulates the zigzag: lifted
+    acc.loc[(acc["method"] == "dtcn") & (acc["test"] == "turn_20"), "r2"] = 0.8
+    c = cl.overshoot_best({"table7_overshoot": osa, "table6_accuracy": acc})
+    assert c.verdict == cl.NO_MODEL_SIMULATES
+    acc.loc[(acc["method"] == "dtcn") & (acc["test"] == "hzz_10_10"), "r2"] = 0.8
+    assert cl.overshoot_best({"table7_overshoot": osa, "table6_accuracy": acc}).verdict == cl.HOLDS
+    assert cl.overshoot_best({"table7_overshoot": osa}).verdict == cl.HOLDS  # no Table 6: no floor
+
+
+# -- ours: the hybrid ----------------------------------------------------------------------------
+def test_the_hybrid_claim_holds_where_it_beats_both_in_most_cells():
+    table = _accuracy({"hybrid": lambda s: 0.008 + 0.001 * s, "mechanistic": 0.012,
+                       "dbo-dtcn": 0.02, "svr": 0.03}, seeds=[0, 1, 2], once=("mechanistic",))
+    c = cl.hybrid_beats_physics_and_dbo({"table6_accuracy": table})
+    assert c.verdict == cl.HOLDS and c.key == "hybrid"
+    assert c.paper == "(ours, not the paper's)" and "majority of the cells" in c.rule
+    assert "RMSE 25% below the mechanistic model's (median;" in c.ours
+    assert "55% below DBO-DTCN's" in c.ours and "over 3 seeds" in c.ours
+    assert c.reason == "the hybrid is below both in 3 of 3 cells"
+
+
+def test_the_hybrid_claim_fails_without_a_majority_or_a_positive_median():
+    # below both in one cell of three only, though far below there
+    c = cl.hybrid_beats_physics_and_dbo({"table6_accuracy": _accuracy(
+        {"hybrid": [0.001, 0.02, 0.02], "mechanistic": 0.015, "dbo-dtcn": 0.03})})
+    assert c.verdict == cl.FAILS and "below both in 1 of 3 cells" in c.reason
+    # below both in two of three cells, but the median reduction against DBO-DTCN is not positive
+    c = cl.hybrid_beats_physics_and_dbo({"table6_accuracy": _accuracy(
+        {"hybrid": [0.0099, 0.0099, 0.05], "mechanistic": [0.0100, 0.0100, 0.06],
+         "dbo-dtcn": [0.0100, 0.0090, 0.01]})})
+    assert c.verdict == cl.FAILS and "not positive against DBO-DTCN's" in c.reason
+    # a hybrid run stopped early loses its cells
+    stopped = _accuracy({"hybrid": 0.001, "mechanistic": 0.015, "dbo-dtcn": 0.03})
+    stopped.loc[(stopped["method"] == "hybrid") & (stopped["test"] != "turn_20"), "stop_step"] = 9
+    assert cl.hybrid_beats_physics_and_dbo({"table6_accuracy": stopped}).verdict == cl.FAILS
+
+
+def test_the_hybrid_claim_is_not_comparable_without_a_hybrid_and_floored_without_a_simulation():
+    c = cl.hybrid_beats_physics_and_dbo({"table6_accuracy": _accuracy(
+        {"mechanistic": 0.015, "dbo-dtcn": 0.03})})
+    assert c.verdict == cl.NOT_COMPARABLE and c.reason == "no hybrid model was trained"
+    c = cl.hybrid_beats_physics_and_dbo({"table6_accuracy": _accuracy(
+        {"hybrid": 0.01, "dbo-dtcn": 0.03})})
+    assert c.verdict == cl.NOT_COMPARABLE and "free-running rows of mechanistic" in c.reason
+    c = cl.hybrid_beats_physics_and_dbo({"table6_accuracy": _accuracy(
+        {"hybrid": 0.01, "mechanistic": 0.015, "dbo-dtcn": 0.03}, r2=-0.2)})
+    assert c.verdict == cl.NO_MODEL_SIMULATES and "by the rule alone: holds" in c.reason

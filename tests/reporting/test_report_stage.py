@@ -47,7 +47,7 @@ def test_report_opens_with_findings_and_embeds_its_figures(scratch_study):
     summary = pd.read_csv(out / "study_claims.csv")
     assert len(summary) == len(cl.RULES)
     na = summary[summary["verdict"] == cl.NOT_COMPARABLE]
-    assert set(na["key"]) == {"threshold", "basis", "samplers", "benchmark"}
+    assert set(na["key"]) == {"threshold", "basis", "samplers", "benchmark", "hybrid"}
     assert "table_denoise_threshold_verdict.csv is missing: stage denoise" in md
     assert "Stage `tune` wrote no `sampler_hpo.csv` (not run in this study, or failed)" in md
     assert set(summary.loc[summary["key"] == "accuracy", "verdict"]) <= {cl.HOLDS, cl.FAILS}
@@ -168,3 +168,56 @@ def test_overshoot_table_of_one_zigzag_with_every_overshoot_reached(tmp_path):
     md = doc.to_markdown(tmp_path)
     assert "| mechanistic | **9.80 deg (-22 %)** | **18.40 deg (+15 %)** |" in md
     assert "| dtcn | 4.00 deg (-68 %) | 38.30 deg (+139 %) |" in md
+
+
+def _free_runs(methods: dict[str, list], dofs=("u", "v", "r")) -> pd.DataFrame:
+    """Free-running Table 6 rows of one test: per method its seeds (``[None]``: trained once)."""
+    rows = []
+    for method, seeds in methods.items():
+        for seed in seeds:
+            for i, dof in enumerate(dofs):
+                rmse = {"mechanistic": 0.005, "rf": 0.02 * (i + 1)}.get(method, 0.01 * (i + 1))
+                rows.append({"method": method, "seed": seed, "mode": "free-running",
+                             "test": "zz", "dof": dof, "rmse": rmse, "r2": 0.5, "moves": True,
+                             "reference": "truth", "stop_step": None})
+    return pd.DataFrame(rows)
+
+
+def _section(md: str, caption_start: str) -> str:
+    start = md.index(caption_start)
+    return md[start:md.index("\n\n*", start + 1)]
+
+
+def test_methods_trained_once_are_in_every_table_in_display_order(tmp_path):
+    seeded = [0, 1, 2]
+    table = _free_runs({"rf": seeded, "zeta": [None], "mechanistic": [None], "dbo-dtcn": seeded,
+                        "dtcn+mirror": seeded, "sindy": [None], "hybrid": seeded, "dtcn": seeded,
+                        "persistence": [None], "truth-ceiling": [None], "alpha": seeded})
+    inputs = study.Inputs(tmp_path, tmp_path, {"table6_accuracy": table}, {})
+    md = study.build(inputs, _prov(), "t")[0].to_markdown(tmp_path)
+    relative = _section(md, "*Free-running RMSE against the truth, relative to DBO-DTCN's")
+    names = re.findall(r"^\| (\S+) \|", relative, re.M)[2:]
+    assert names == ["dtcn", "dbo-dtcn", "dtcn+mirror", "hybrid", "sindy", "mechanistic", "rf",
+                     "persistence", "alpha", "zeta"]  # no truth-ceiling: a reference, not a model
+    assert "| mechanistic | **0.25** | \u2014 | 3 of 3 |" in relative  # one run: no range
+    assert "| rf | 2 | 2 to 2 | 0 of 3 |" in relative
+    r2 = _section(md, "*zz: free-running R2")
+    assert re.findall(r"^\| (\S+) \|", r2, re.M)[2:] == names
+
+
+def test_the_opening_says_the_dofs_and_the_stages_that_ran(tmp_path):
+    ship = _prov(manifest={"vehicle": "kvlcc2", "source": "import", "dofs": ["u", "v", "r", "p"],
+                           "tests": []})
+    table = _free_runs({"dbo-dtcn": [0]}, dofs=("r", "u", "p", "v"))
+    inputs = study.Inputs(tmp_path, tmp_path, {"table6_accuracy": table}, {})
+    opening = study.build(inputs, ship, "t")[0].to_markdown(tmp_path).split("\n\n")[1]
+    assert "identified a 4-DOF motion model (u v r p) from imported test logs" in opening
+    assert "6-DOF" not in opening and "planned" not in opening and "followed" not in opening
+    assert "route planning and path following were not part of this run" in opening
+    # without tables the manifest says the DOFs; planning and following where their tables are
+    tables = {"table8_planning": pd.DataFrame({"planner": ["astar"]}),
+              "following_errors": pd.DataFrame({"plant": ["learned"]})}
+    opening = study._opening(ship, tables)[0]
+    assert "a 4-DOF motion model (u v r p)" in opening
+    assert "then planned a 3D route and followed it through currents" in opening
+    assert "a motion model from" in study._opening(_prov(), {})[0]

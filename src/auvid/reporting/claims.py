@@ -5,11 +5,16 @@ Each claim is one small function ``claim(tables) -> Claim``: ``tables`` maps a C
 value, computes ours from the tables and gives a verdict by the rule written in its ``rule`` text:
 
 - ``holds`` / ``does not hold``: the rule was applied to our data;
+- ``no model simulates``: a rule that ranks models by their free runs found every compared model
+  worse than the data's mean (free-running R2 below 0) in every cell it reads, so a ranking would
+  rank failures (the reason says what the rule alone would give);
 - ``not comparable``: a table or column the rule needs is missing (the reason names it).
 
 Replicated runs: where a table has a ``seed`` column, a rule computes its statistic per seed and
 reports the median with the min-max range over seeds; the verdict applies the rule to the median.
-A table without ``seed`` is one run. Which tables and columns the rules read is written once, in
+A row without a seed (a method trained once, such as the physics model) is one run: it stands in
+every seed's comparison (:func:`every_seed`), so its value is its own median over seeds. A table
+without ``seed`` is one run. Which tables and columns the rules read is written once, in
 ``TABLES`` and ``COLUMNS`` below, so a renamed column is changed in one place.
 """
 
@@ -28,6 +33,8 @@ from auvid.artifacts import is_placeholder
 from auvid.reporting import paper
 
 HOLDS, FAILS, NOT_COMPARABLE = "holds", "does not hold", "not comparable"
+NO_MODEL_SIMULATES = "no model simulates"
+VERDICTS = (HOLDS, FAILS, NO_MODEL_SIMULATES, NOT_COMPARABLE)
 SEED = "seed"
 
 # The CSV (under paths.tables, without .csv) each rule reads, and the stage that writes it.
@@ -63,6 +70,8 @@ COLUMNS: dict[str, dict[str, str]] = {
 }
 
 DBO_DTCN, DTCN = "dbo-dtcn", "dtcn"
+HYBRID, MECHANISTIC = "hybrid", "mechanistic"  # our grey-box model; the physics model it extends
+REFERENCE_METHODS = ("truth-ceiling",)  # Table 6 rows that score the truth, not a model
 PAPER_BASELINES = {"dtcn": "DTCN", "svr": "SVM", "rf": "RF"}  # our method name -> the paper's
 FREE_RUNNING = "free-running"
 REFERENCES = ("truth", "denoised")  # headline reference first: free-running against the truth
@@ -114,15 +123,31 @@ class Spread:
                 f"over {len(self.values)} seeds)")
 
 
+def seeded(frame: pd.DataFrame) -> bool:
+    """Whether any row of ``frame`` carries a seed."""
+    return SEED in frame.columns and bool(frame[SEED].notna().any())
+
+
+def every_seed(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` with each row that has no seed (a method trained once) repeated under every seed
+    of the table, so that each seed's rows compare every method; as is where no row has a seed."""
+    if not seeded(frame) or frame[SEED].notna().all():
+        return frame
+    once = frame[frame[SEED].isna()]
+    copies = [once.assign(**{SEED: s}) for s in sorted(frame[SEED].dropna().unique())]
+    return pd.concat([frame[frame[SEED].notna()], *copies], ignore_index=True)
+
+
 def per_seed(frame: pd.DataFrame, stat: Callable[[pd.DataFrame], float]) -> Spread:
-    """``stat`` of each seed's rows (or of the whole table when it has no ``seed`` column)."""
-    if SEED in frame.columns:
-        return Spread(tuple(float(stat(g)) for _, g in frame.groupby(SEED, sort=True)))
+    """``stat`` of each seed's rows, the rows without a seed joining every seed's (the whole table
+    as one run where no row has a seed)."""
+    if seeded(frame):
+        return Spread(tuple(float(stat(g)) for _, g in every_seed(frame).groupby(SEED, sort=True)))
     return Spread((float(stat(frame)),))
 
 
 def n_seeds(frame: pd.DataFrame) -> int:
-    return int(frame[SEED].nunique()) if SEED in frame.columns else 1
+    return int(frame[SEED].nunique()) if seeded(frame) else 1
 
 
 def load_tables(folder: Path) -> dict[str, pd.DataFrame]:
@@ -248,6 +273,59 @@ def best_basis(tables):
     return ours, HOLDS if best.median >= 0.5 else FAILS, reason
 
 
+# -- free-running comparisons -------------------------------------------------------------------
+FLOOR = (f" Floor: where every run of every compared model has a free-running R2 below 0 (worse "
+         f"than the data's mean) in every cell the rule reads, the verdict is `{NO_MODEL_SIMULATES}`.")
+
+
+def seed_medians(rows: pd.DataFrame, value: str = "metric") -> pd.DataFrame:
+    """(test, DOF) x method: each method's median of ``value`` over its seeds (its one run where it
+    has no seed)."""
+    return rows.pivot_table(index=["test", "dof"], columns="method", values=value, aggfunc="median")
+
+
+def median_reduction(rows: pd.DataFrame, model: str, rival: str) -> float:
+    """Median over the (test, DOF) cells of ``1 - RMSE(model) / RMSE(rival)``: positive where
+    ``model`` is better. A stopped run (infinite RMSE) loses against one that ran."""
+    wide = seed_medians(rows)
+    if model not in wide.columns or rival not in wide.columns:
+        return math.nan
+    with np.errstate(invalid="ignore", divide="ignore"):
+        red = 1 - wide[model] / wide[rival]
+    red[np.isinf(wide[model]) & np.isfinite(wide[rival])] = -math.inf
+    red[np.isinf(wide[rival]) & np.isfinite(wide[model])] = 1.0
+    return float(red.dropna().median())
+
+
+def no_model_simulates(rows: pd.DataFrame, methods) -> str | None:
+    """Why comparing ``methods`` on these free-running rows ranks failures, or None.
+
+    That is so where every run of every compared model has R2 below 0 (worse than the data's mean)
+    in every cell of ``rows``; a run stopped early counts as below 0. Without an R2 column (or
+    without one known R2) it cannot be told: None.
+    """
+    if "r2" not in rows.columns:
+        return None
+    used = rows[rows["method"].isin(list(methods))]
+    r2 = pd.to_numeric(used["r2"], errors="coerce")
+    if "diverged" in used.columns:
+        r2 = r2.mask(used["diverged"].notna(), -math.inf)
+    known = r2.dropna()
+    if known.empty or (known >= 0).any():
+        return None
+    cells = used.groupby(["test", "dof"]).ngroups
+    names = ", ".join(dict.fromkeys(used["method"]))
+    return (f"{NO_MODEL_SIMULATES}: every free-running R2 of {names} is below 0 (worse than the "
+            f"data's mean) in all {cells} (test, DOF) cells, the highest {known.max():.2f}")
+
+
+def floor(verdict: str, reason: str, why: str | None) -> tuple[str, str]:
+    """``(verdict, reason)``, or the floor's verdict with what the rule alone gives, where ``why``."""
+    if why is None:
+        return verdict, reason
+    return NO_MODEL_SIMULATES, f"{why}; by the rule alone: {verdict} ({reason})"
+
+
 # -- Table 5 / Figure 11 -------------------------------------------------------------------------
 def _t6(a: str, b: str) -> str:
     """The paper's RMSE improvement of ``a`` over ``b`` (Table 6, bottom rows)."""
@@ -264,23 +342,14 @@ _DBO, _P8 = paper.TABLE7[0], paper.TABLE8
            f"median over (test, DOF) cells of the relative RMSE reduction of the DBO-tuned DTCN "
            f"against the untuned one; median over seeds; holds if it is at least {MIN_EFFECT:.0%}. "
            f"Beside it, the tuning objective's reduction (best DBO trial against the untuned "
-           f"hyperparameters, same objective and budget), median over DOFs and seeds.",
+           f"hyperparameters, same objective and budget), median over DOFs and seeds.{FLOOR}",
       section="tuning")
 def tuning_improves(tables):
     rows, ref = free_running_cells(tables)
     if DBO_DTCN not in set(rows["method"]) or DTCN not in set(rows["method"]):
         raise NoData(f"free-running rows of {DBO_DTCN} and {DTCN}")
-
-    def reduction(g):
-        wide = g.pivot_table(index=["test", "dof"], columns="method", values="metric",
-                             aggfunc="median")
-        with np.errstate(invalid="ignore", divide="ignore"):
-            red = 1 - wide[DBO_DTCN] / wide[DTCN]
-        red[np.isinf(wide[DBO_DTCN]) & np.isfinite(wide[DTCN])] = -math.inf
-        red[np.isinf(wide[DTCN]) & np.isfinite(wide[DBO_DTCN])] = 1.0
-        return float(red.dropna().median())
-
-    red = per_seed(rows[rows["method"].isin([DBO_DTCN, DTCN])], reduction)
+    red = per_seed(rows[rows["method"].isin([DBO_DTCN, DTCN])],
+                   functools.partial(median_reduction, model=DBO_DTCN, rival=DTCN))
     ours = f"free-running RMSE {red.text(lambda x: _below(x, 'the untuned'))} (against {ref})"
     reason = ""
     try:
@@ -293,7 +362,8 @@ def tuning_improves(tables):
     except NoData:
         pass
     reason += f"validation free-running RMSE {_below(red.median, 'the untuned')} in the median"
-    return ours, HOLDS if red.median >= MIN_EFFECT else FAILS, reason
+    verdict = HOLDS if red.median >= MIN_EFFECT else FAILS
+    return ours, *floor(verdict, reason, no_model_simulates(rows, [DBO_DTCN, DTCN]))
 
 
 @rule(key="samplers", where="Sec. 4.1, Fig. 11",
@@ -306,7 +376,8 @@ def dbo_best_sampler(tables):
     t = table(tables, "hpo", ("sampler", "dof", "value"))
     if "dbo" not in set(t["sampler"]):
         raise NoData(f"{TABLES['hpo'][0]}.csv has no dbo rows")
-    keys = ["dof", *([SEED] if SEED in t.columns else [])]
+    t = every_seed(t)
+    keys = ["dof", *([SEED] if seeded(t) else [])]
     t = t.assign(rank=t.groupby(keys)["value"].rank(method="average"))
     mean_rank = t.groupby("sampler")["rank"].mean().sort_values()
     dbo_rank = per_seed(t, lambda g: g[g["sampler"] == "dbo"]["rank"].mean())
@@ -395,37 +466,29 @@ def free_running_cells(tables) -> tuple[pd.DataFrame, str]:
       rule="Free-running simulation of the validation tests, against the clean truth where there "
            "is one, DOFs that move only; per (test, DOF) the relative RMSE reduction of DBO-DTCN "
            "against each of the paper's baselines, median over the cells; holds if it is "
-           "positive against every baseline. A run stopped early scores infinite RMSE.",
+           "positive against every baseline. A run stopped early scores infinite RMSE." + FLOOR,
       section="identification")
 def beats_baselines(tables):
     rows, ref = free_running_cells(tables)
     baselines = [b for b in PAPER_BASELINES if b in set(rows["method"])]
     if DBO_DTCN not in set(rows["method"]) or not baselines:
         raise NoData(f"free-running rows of {DBO_DTCN} and of {', '.join(PAPER_BASELINES)}")
-
-    def reduction(g, base):
-        wide = g.pivot_table(index=["test", "dof"], columns="method", values="metric",
-                             aggfunc="median")
-        with np.errstate(invalid="ignore", divide="ignore"):
-            red = 1 - wide[DBO_DTCN] / wide[base]
-        red[np.isinf(wide[DBO_DTCN]) & np.isfinite(wide[base])] = -math.inf
-        red[np.isinf(wide[base]) & np.isfinite(wide[DBO_DTCN])] = 1.0
-        return float(red.dropna().median())
-
-    reds = {b: per_seed(rows, functools.partial(reduction, base=b)) for b in baselines}
+    reds = {b: per_seed(rows, functools.partial(median_reduction, model=DBO_DTCN, rival=b))
+            for b in baselines}
     cells = rows.groupby(["test", "dof"]).ngroups
     ours = "; ".join(f"{r.text(lambda x, b=b: _below(x, PAPER_BASELINES[b] + chr(39) + 's'))}"
                      for b, r in reds.items())
     ours += f" (median over {cells} test x DOF cells, against {ref})"
-    wide = rows.pivot_table(index=["test", "dof"], columns="method", values="metric", aggfunc="median")
-    wide = wide.drop(columns=[c for c in wide.columns if c == "truth-ceiling"])
+    wide = seed_medians(rows)
+    wide = wide.drop(columns=[c for c in wide.columns if c in REFERENCE_METHODS])
     winners = wide.idxmin(axis=1).value_counts()
     reason = (f"lowest free-running RMSE in most cells: {winners.index[0]} "
               f"({winners.iloc[0]} of {len(wide)})")
     if DBO_DTCN in winners.index and winners.index[0] != DBO_DTCN:
         reason += f", {DBO_DTCN} in {winners[DBO_DTCN]}"
     ok = all(r.median > 0 for r in reds.values())
-    return ours, HOLDS if ok else FAILS, reason
+    why = no_model_simulates(rows, [DBO_DTCN, *baselines])
+    return ours, *floor(HOLDS if ok else FAILS, reason, why)
 
 
 # -- Table 7 -------------------------------------------------------------------------------------
@@ -435,7 +498,9 @@ def beats_baselines(tables):
             f"smallest of {len(paper.TABLE7)} methods",
       rule="Per zigzag test, each identified model's mean absolute error of the first and second "
            "overshoot angle of its free run against the data (a missing overshoot counts as an "
-           "infinite error); holds if DBO-DTCN's is the smallest on every test.",
+           "infinite error); holds if DBO-DTCN's is the smallest on every test. Floor: where "
+           "every run of every compared model has a free-running R2 below 0 (Table 6, the moving "
+           f"DOFs of the zigzag tests), the verdict is `{NO_MODEL_SIMULATES}`.",
       section="identification")
 def overshoot_best(tables):
     t = table(tables, "overshoot", ("method", "test", "first", "second"))
@@ -462,7 +527,19 @@ def overshoot_best(tables):
               else "another model is closer to the data's overshoots")
     if missing:
         reason += f"; {missing} of DBO-DTCN's overshoots never happen in its free run"
-    return ours, HOLDS if ok.median >= 0.5 else FAILS, reason
+    why = _zigzags_unsimulated(tables, models)
+    return ours, *floor(HOLDS if ok.median >= 0.5 else FAILS, reason, why)
+
+
+def _zigzags_unsimulated(tables, models: pd.DataFrame) -> str | None:
+    """The floor of the overshoot claim: Table 6's free runs of the zigzag tests, the models of
+    Table 7 (None where Table 6 has no such rows: nothing to tell)."""
+    try:
+        rows, _ = free_running_cells(tables)
+    except NoData:
+        return None
+    rows = rows[rows["test"].isin(set(models["test"]))]
+    return no_model_simulates(rows, set(models["method"])) if not rows.empty else None
 
 
 def _osa(pct: float) -> str:
@@ -539,3 +616,43 @@ def follows_through_currents(tables):
     if context:
         reason += "; other plants: " + ", ".join(context)
     return ours, FAILS if missed else HOLDS, reason
+
+
+# -- ours ----------------------------------------------------------------------------------------
+OURS = "(ours, not the paper's)"
+
+
+@rule(key="hybrid", where="Table 6, ours",
+      claim="The hybrid simulates better than the physics model and the paper's DBO-DTCN",
+      paper=OURS,
+      rule="Free-running simulation of the validation tests, against the clean truth where there "
+           "is one, DOFs that move only (the cells of Table 6's rule); per (test, DOF) cell each "
+           "model's median RMSE over its seeds (its one run where it has no seed); holds if the "
+           "hybrid's is below both the mechanistic model's and DBO-DTCN's in a majority of the "
+           "cells, and its relative RMSE reduction against each (per seed the median over the "
+           "cells, then the median over seeds) is positive. A run stopped early scores infinite "
+           "RMSE." + FLOOR,
+      section="identification")
+def hybrid_beats_physics_and_dbo(tables):
+    rows, ref = free_running_cells(tables)
+    present = set(rows["method"])
+    if HYBRID not in present:
+        return "-", NOT_COMPARABLE, f"no {HYBRID} model was trained"
+    rivals = (MECHANISTIC, DBO_DTCN)
+    if not set(rivals) <= present:
+        raise NoData(f"free-running rows of {' and '.join(r for r in rivals if r not in present)}")
+    reds = {r: per_seed(rows, functools.partial(median_reduction, model=HYBRID, rival=r))
+            for r in rivals}
+    wide = seed_medians(rows[rows["method"].isin([HYBRID, *rivals])])  # a missing cell is lost
+    wins = int(np.logical_and.reduce([wide[HYBRID] < wide[r] for r in rivals]).sum())
+    names = {MECHANISTIC: "the mechanistic model's", DBO_DTCN: "DBO-DTCN's"}
+    ours = "; ".join(f"RMSE {red.text(lambda x, r=r: _below(x, names[r]))}"
+                     for r, red in reds.items())
+    ours += f" (median over {len(wide)} test x DOF cells, against {ref})"
+    reason = f"the hybrid is below both in {wins} of {len(wide)} cells"
+    lost = [names[r] for r, red in reds.items() if not red.median > 0]
+    if lost:
+        reason += f"; its median reduction is not positive against {' nor '.join(lost)}"
+    ok = wins > len(wide) / 2 and not lost
+    return ours, *floor(HOLDS if ok else FAILS, reason,
+                        no_model_simulates(rows, [HYBRID, *rivals]))

@@ -9,6 +9,7 @@ linked.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,9 +22,13 @@ from auvid.reporting import paper
 from auvid.reporting.document import DASH, Cell, Document, Link
 from auvid.reporting.provenance import Provenance
 
-VERDICT_CSS = {cl.HOLDS: "holds", cl.FAILS: "fails", cl.NOT_COMPARABLE: "na"}
-METHOD_ORDER = ("dbo-dtcn", "dtcn", "svr", "rf", "arx", "mechanistic", "persistence",
-                "truth-ceiling")
+VERDICT_CSS = {cl.HOLDS: "holds", cl.FAILS: "fails", cl.NO_MODEL_SIMULATES: "na",
+               cl.NOT_COMPARABLE: "na"}
+# The display order of methods, tier by tier: the paper's rows, ours, the baselines. A variant
+# (``name+variant``, e.g. ``dtcn+mirror``) follows its tier's plain rows; a method named nowhere
+# here comes after them all, alphabetically, and the references (``cl.REFERENCE_METHODS``) last.
+METHOD_TIERS = (("dtcn", "dbo-dtcn"), ("hybrid", "subnet", "sindy"),
+                ("mechanistic", "arx", "svr", "rf", "persistence"))
 SECTIONS = {  # claims' section key -> heading
     "denoising": "Denoising: threshold and basis (Table 1)",
     "tuning": "Tuning the DTCN (Table 5, Figure 11)",
@@ -48,7 +53,7 @@ def build(inputs: Inputs, prov: Provenance, title: str, max_figures: int = 8
     found = cl.check_all(inputs.tables)
     summary = cl.claims_frame(found)
     doc = Document(title)
-    doc.text(*_opening(prov))
+    doc.text(*_opening(prov, inputs.tables))
     _findings(doc, found, prov, inputs.tables)
     _data_section(doc, prov)
     for key, heading in SECTIONS.items():
@@ -68,16 +73,43 @@ def build(inputs: Inputs, prov: Provenance, title: str, max_figures: int = 8
 
 
 # -- opening and findings ------------------------------------------------------------------------
-def _opening(prov: Provenance) -> list:
+def _opening(prov: Provenance, tables: Mapping[str, pd.DataFrame]) -> list:
     data = prov.data_description()
-    return [f"What this study did: identified a 6-DOF motion model from {data}, with the method "
-            "of Mei et al. 2024 (wavelet denoising, DBO-tuned DTCN networks), then planned a 3D "
-            "route and followed it through currents with the identified model. The paper's "
+    dofs = _dofs(prov, tables)
+    model = f"a {len(dofs)}-DOF motion model ({' '.join(dofs)})" if dofs else "a motion model"
+    return [f"What this study did: identified {model} from {data}, with the method of Mei et al. "
+            f"2024 (wavelet denoising, DBO-tuned DTCN networks){_route_part(tables)} The paper's "
             "vehicle is a 70.2 m hull tested at MARIN, so its numbers are context for the shape "
             "of the results, not targets. ",
             f"Profile `{prov.profile}`, commit `{prov.commit}` ({prov.source_state()}). "
             "Every number below is read from the run's tables; see ",
             Link("Provenance", "#provenance"), "."]
+
+
+DOF_TABLES = (cl.TABLES["accuracy"][0], "train_summary", "table5_hyperparameters")
+
+
+def _dofs(prov: Provenance, tables: Mapping[str, pd.DataFrame]) -> list[str]:
+    """The DOFs identified: those of the first table that has a ``dof`` column, else the
+    dataset's (manifest), in the paper's order; empty where neither says."""
+    for name in DOF_TABLES:
+        frame = tables.get(name)
+        if frame is not None and "dof" in frame.columns and frame["dof"].notna().any():
+            return _order(frame["dof"].dropna().astype(str), paper.DOFS_TABLE_ORDER)
+    return _order((prov.manifest or {}).get("dofs", []), paper.DOFS_TABLE_ORDER)
+
+
+def _route_part(tables: Mapping[str, pd.DataFrame]) -> str:
+    """The end of the opening sentence: planning and following where their tables exist."""
+    planned = cl.TABLES["planning"][0] in tables
+    followed = cl.TABLES["following"][0] in tables
+    if planned and followed:
+        return ", then planned a 3D route and followed it through currents with the identified model."
+    if planned:
+        return ", then planned a 3D route (path following did not run)."
+    if followed:
+        return ", then followed a route through currents with the identified model."
+    return "; route planning and path following were not part of this run."
 
 
 def _findings(doc: Document, found: list[cl.Claim], prov: Provenance,
@@ -88,7 +120,8 @@ def _findings(doc: Document, found: list[cl.Claim], prov: Provenance,
             for c in found]
     doc.table(pd.DataFrame(rows))
     counts = pd.Series([c.verdict for c in found]).value_counts()
-    tally = ", ".join(f"{counts.get(v, 0)} {v}" for v in (cl.HOLDS, cl.FAILS, cl.NOT_COMPARABLE))
+    tally = ", ".join(f"{counts.get(v, 0)} {v}" for v in cl.VERDICTS
+                      if v != cl.NO_MODEL_SIMULATES or counts.get(v, 0))
     doc.text(f"{len(found)} claims: {tally}. Each verdict is computed from the tables by the rule "
              "stated in ", Link("How the verdicts are computed", "#how-the-verdicts-are-computed"),
              "; where a table has one row per seed, ours is the median with its range over seeds. "
@@ -110,7 +143,9 @@ def _rules(doc: Document, found: list[cl.Claim]) -> None:
     doc.heading("How the verdicts are computed")
     doc.bullets([[f"**{c.where}** ({c.claim}): {c.rule}"] for c in found])
     doc.text("A rule that lacks a table or column gives `not comparable` and names what is "
-             "missing. The rules live in `auvid.reporting.claims` (one function per claim).")
+             f"missing; a rule that ranks models by their free runs gives `{cl.NO_MODEL_SIMULATES}` "
+             "where none of the compared models beats the data's mean (R2 below 0) in any cell it "
+             "reads. The rules live in `auvid.reporting.claims` (one function per claim).")
 
 
 # -- helpers -------------------------------------------------------------------------------------
@@ -185,6 +220,24 @@ def _bold_best(frame: pd.DataFrame, cols: list[str], best: str = "min", by: str 
 def _order(values, order) -> list:
     present = list(dict.fromkeys(values))
     return [v for v in order if v in present] + [v for v in present if v not in order]
+
+
+def _method_key(method) -> tuple:
+    """Sort key of a method in the display order (``METHOD_TIERS``)."""
+    name = str(method)
+    base, plus, variant = name.partition("+")
+    for tier, names in enumerate(METHOD_TIERS):
+        if base in names:
+            return tier, bool(plus), names.index(base), variant, ""
+    return len(METHOD_TIERS) + (name in cl.REFERENCE_METHODS), False, 0, "", name
+
+
+def _methods(values, first=()) -> list:
+    """The methods among ``values`` in display order, ``first`` (table rows that are data, not
+    models) ahead, the references (``truth-ceiling``) left out."""
+    present = [v for v in dict.fromkeys(values) if v not in cl.REFERENCE_METHODS]
+    return ([v for v in first if v in present]
+            + sorted((v for v in present if v not in first), key=_method_key))
 
 
 # -- sections ------------------------------------------------------------------------------------
@@ -362,19 +415,46 @@ def _identification(doc: Document, inputs: Inputs, max_figures: int) -> None:
 
 
 def _relative_rmse(doc: Document, cells: pd.DataFrame, ref: str) -> None:
-    keys = ["test", "dof", *([cl.SEED] if cl.SEED in cells.columns else [])]
-    wide = cells.pivot_table(index=keys, columns="method", values="metric", aggfunc="median")
-    if "dbo-dtcn" not in wide.columns:
+    """Each method's free-running RMSE over DBO-DTCN's: per seed the median over the (test, DOF)
+    cells, then the median over seeds; a method trained once (no seed) is its one run against each
+    seed of DBO-DTCN, shown without a range."""
+    if cl.DBO_DTCN not in set(cells["method"]):
         return
-    ratio = wide.div(wide["dbo-dtcn"], axis=0)
-    methods = _order(ratio.columns, METHOD_ORDER)
-    rows = [{"method": m, "median RMSE / DBO-DTCN's": float(np.nanmedian(ratio[m])),
-             "cells better than DBO-DTCN": f"{int((ratio[m] < 1).sum())} of {int(ratio[m].notna().sum())}"}
-            for m in methods if m != "truth-ceiling"]
+    wide = cl.seed_medians(cells)
+    rows = []
+    for m in _methods(cells["method"]):
+        spread = cl.per_seed(cells[cells["method"].isin([m, cl.DBO_DTCN])],
+                             functools.partial(_median_ratio, method=m))
+        own_seeds = m != cl.DBO_DTCN and cl.seeded(cells[cells["method"] == m])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = wide[m] / wide[cl.DBO_DTCN]
+        rows.append({"method": m, "median RMSE / DBO-DTCN's": spread.median,
+                     "range over seeds": _range(spread) if own_seeds else DASH,
+                     "cells better than DBO-DTCN":
+                         f"{int((ratio < 1).sum())} of {int(ratio.notna().sum())}"})
     view = _bold_best(pd.DataFrame(rows), ["median RMSE / DBO-DTCN's"], best="min")
     doc.table(view, caption=f"Free-running RMSE against the {ref}, relative to DBO-DTCN's, over "
               f"the (test, DOF) cells that move (below 1: better than DBO-DTCN); this is what the "
-              f"Table 6 verdict reads", digits=3)
+              f"Table 6 verdict reads", digits=3,
+              notes=[("", "Per seed the median ratio over the cells, against DBO-DTCN's run of "
+                          "that seed, then the median over seeds; a method trained once (no seed) "
+                          "is its one run, without a range. Cells better: from each method's "
+                          "median RMSE over its seeds.")])
+
+
+def _median_ratio(rows: pd.DataFrame, method: str) -> float:
+    """Median over the (test, DOF) cells of ``method``'s RMSE over DBO-DTCN's."""
+    wide = cl.seed_medians(rows)
+    if not {method, cl.DBO_DTCN} <= set(wide.columns):
+        return np.nan
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return float(np.nanmedian(wide[method] / wide[cl.DBO_DTCN]))
+
+
+def _range(spread: cl.Spread) -> str:
+    """Min to max of a statistic over seeds; a dash for fewer than two."""
+    values = [v for v in spread.values if not np.isnan(v)]
+    return f"{min(values):.3g} to {max(values):.3g}" if len(values) > 1 else DASH
 
 
 def _accuracy_view(doc: Document, acc: pd.DataFrame, test: str, ref: str) -> None:
@@ -392,7 +472,7 @@ def _accuracy_view(doc: Document, acc: pd.DataFrame, test: str, ref: str) -> Non
     if stop in rows.columns:
         stopped = rows[rows[stop].notna()].groupby("method")[stop].min().to_dict()
     r2 = rows.pivot_table(index="method", columns="dof", values=r2_col, aggfunc="median")
-    methods = [m for m in _order(r2.index, METHOD_ORDER) if m != "truth-ceiling"]
+    methods = _methods(r2.index)
     r2 = r2.reindex(index=methods, columns=dofs)
     live = [d for d in dofs if moves.get(d, True)]
     best = {d: r2[d].idxmax() for d in live if r2[d].notna().any()}
@@ -415,7 +495,7 @@ def _accuracy_view(doc: Document, acc: pd.DataFrame, test: str, ref: str) -> Non
                            + ", ".join(f"{m}: {int(s)}" for m, s in stopped.items())
                            + "); scored up to there."))
     doc.table(pd.DataFrame(out), caption=f"{test}: free-running R2 against the {ref} per DOF "
-              "(1 is perfect, 0 is no better than the mean); best of each DOF in bold"
+              "(1 is perfect, 0 is no better than the mean); best of each DOF in bold."
               + _seed_note(rows), digits=3, notes=notes)
 
 
@@ -429,7 +509,7 @@ def _one_step(doc: Document, acc: pd.DataFrame) -> None:
     if rows.empty:
         return
     r2 = rows.pivot_table(index="method", columns="dof", values=r2_col, aggfunc="median")
-    methods = [m for m in _order(r2.index, METHOD_ORDER) if m != "truth-ceiling"]
+    methods = _methods(r2.index)
     r2 = r2.reindex(index=methods, columns=_order(r2.columns, paper.DOFS_TABLE_ORDER))
     lo = float(np.nanmin(r2.to_numpy())) if r2.notna().any().any() else np.nan
     spread = float(np.nanmedian((r2.max() - r2.min()).to_numpy()))
@@ -444,7 +524,7 @@ def _overshoots(doc: Document, osa: pd.DataFrame) -> None:
                                                               "second_osa_deg", "second_osa_error_pct")
                                                   if c in osa.columns])
     rows = []
-    for m in _order(osa["method"], ("data (denoised)", "truth", *METHOD_ORDER)):
+    for m in _methods(osa["method"], first=("data (denoised)", "truth")):
         row = {"method": m}
         for test in _order(osa["test"], ()):
             r = osa[(osa["method"] == m) & (osa["test"] == test)]
@@ -485,7 +565,7 @@ def _turning(doc: Document, tc: pd.DataFrame) -> None:
                                                       if f"{k}_error_pct" in tc.columns])
     for test in _order(tc["test"], ()):
         rows = []
-        for m in _order(tc.loc[tc["test"] == test, "method"], ("data (denoised)", *METHOD_ORDER)):
+        for m in _methods(tc.loc[tc["test"] == test, "method"], first=("data (denoised)",)):
             r = tc[(tc["method"] == m) & (tc["test"] == test)].iloc[0]
             row = {"method": m}
             for k in keys:
