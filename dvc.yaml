@@ -9,21 +9,12 @@ stages:
     cmd: auvid simulate --params params.yaml paths.raw=data/raw paths.truth=data/truth
     deps:
       - src/auvid/__init__.py
-      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/figures.py
       - src/auvid/data/schema.py
-      - src/auvid/models/baselines.py
-      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
-      - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
-      - src/auvid/models/features.py
-      - src/auvid/models/maneuvering.py
-      - src/auvid/models/optim.py
-      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -65,7 +56,6 @@ stages:
       # only together with the raw data, so the raw data stand for both
       - ${paths.raw}
       - src/auvid/__init__.py
-      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
@@ -80,15 +70,7 @@ stages:
       - src/auvid/denoise/sweep.py
       - src/auvid/denoise/thresholds.py
       - src/auvid/denoise/wavelet.py
-      - src/auvid/models/baselines.py
-      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
-      - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
-      - src/auvid/models/features.py
-      - src/auvid/models/maneuvering.py
-      - src/auvid/models/optim.py
-      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -99,10 +81,6 @@ stages:
       - src/auvid/tracking/registry.py
       - src/auvid/tracking/runs.py
       - src/auvid/tracking/tuning_log.py
-      - src/auvid/vehicle/__init__.py
-      - src/auvid/vehicle/kinematics.py
-      - src/auvid/vehicle/model.py
-      - src/auvid/vehicle/plant.py
     params:
       - seed
       - denoise
@@ -127,20 +105,9 @@ stages:
     cmd: auvid benchmark-samplers --params params.yaml
     deps:
       - src/auvid/__init__.py
-      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
-      - src/auvid/data/__init__.py
-      - src/auvid/data/schema.py
-      - src/auvid/models/baselines.py
-      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
-      - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
-      - src/auvid/models/features.py
-      - src/auvid/models/maneuvering.py
-      - src/auvid/models/optim.py
-      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/settings.py
@@ -158,10 +125,6 @@ stages:
       - src/auvid/tuning/functions.py
       - src/auvid/tuning/sampler.py
       - src/auvid/tuning/swarm.py
-      - src/auvid/vehicle/__init__.py
-      - src/auvid/vehicle/kinematics.py
-      - src/auvid/vehicle/model.py
-      - src/auvid/vehicle/plant.py
     params:
       - benchmark
     outs:
@@ -183,20 +146,16 @@ stages:
     deps:
       - ${paths.denoised}
       - src/auvid/__init__.py
-      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
-      - src/auvid/models/baselines.py
       - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
-      - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
       - src/auvid/models/lightning.py
-      - src/auvid/models/maneuvering.py
       - src/auvid/models/optim.py
+      - src/auvid/models/peers.py
       - src/auvid/models/rollout.py
       - src/auvid/models/settings.py
       - src/auvid/models/stack.py
@@ -224,9 +183,7 @@ stages:
       - src/auvid/tuning/settings.py
       - src/auvid/tuning/study.py
       - src/auvid/vehicle/__init__.py
-      - src/auvid/vehicle/kinematics.py
-      - src/auvid/vehicle/model.py
-      - src/auvid/vehicle/plant.py
+      - src/auvid/vehicle/vessel.py
     params:
       - seed
       - model
@@ -269,12 +226,13 @@ stages:
       - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
       - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
+      - src/auvid/models/hybrid.py
       - src/auvid/models/identify.py
       - src/auvid/models/lightning.py
       - src/auvid/models/maneuvering.py
       - src/auvid/models/optim.py
+      - src/auvid/models/peers.py
       - src/auvid/models/rollout.py
       - src/auvid/models/settings.py
       - src/auvid/models/stack.py
@@ -293,7 +251,6 @@ stages:
       - src/auvid/vehicle/kinematics.py
       - src/auvid/vehicle/model.py
       - src/auvid/vehicle/params.py
-      - src/auvid/vehicle/plant.py
       - src/auvid/vehicle/vessel.py
     params:
       - seed
@@ -332,11 +289,16 @@ stages:
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
+      - src/auvid/models/hybrid.py
+      - src/auvid/models/lightning.py
       - src/auvid/models/maneuvering.py
       - src/auvid/models/optim.py
+      - src/auvid/models/peers.py
+      - src/auvid/models/rollout.py
       - src/auvid/models/settings.py
       - src/auvid/models/stack.py
       - src/auvid/models/store.py
+      - src/auvid/models/training.py
       - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
@@ -351,6 +313,7 @@ stages:
       - src/auvid/vehicle/maneuvers.py
       - src/auvid/vehicle/model.py
       - src/auvid/vehicle/plant.py
+      - src/auvid/vehicle/vessel.py
     params:
       - evaluate
     outs:
@@ -378,17 +341,7 @@ stages:
       - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
-      - src/auvid/data/__init__.py
-      - src/auvid/data/schema.py
-      - src/auvid/models/baselines.py
-      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
-      - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
-      - src/auvid/models/features.py
-      - src/auvid/models/maneuvering.py
-      - src/auvid/models/optim.py
-      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/planning/__init__.py
       - src/auvid/planning/bathymetry.py
@@ -410,10 +363,6 @@ stages:
       - src/auvid/tracking/registry.py
       - src/auvid/tracking/runs.py
       - src/auvid/tracking/tuning_log.py
-      - src/auvid/vehicle/__init__.py
-      - src/auvid/vehicle/kinematics.py
-      - src/auvid/vehicle/model.py
-      - src/auvid/vehicle/plant.py
     params:
       - seed
       - plan
@@ -456,10 +405,16 @@ stages:
       - src/auvid/models/engine.py
       - src/auvid/models/ensemble.py
       - src/auvid/models/features.py
+      - src/auvid/models/hybrid.py
+      - src/auvid/models/lightning.py
       - src/auvid/models/maneuvering.py
       - src/auvid/models/optim.py
+      - src/auvid/models/peers.py
+      - src/auvid/models/rollout.py
+      - src/auvid/models/settings.py
       - src/auvid/models/stack.py
       - src/auvid/models/store.py
+      - src/auvid/models/training.py
       - src/auvid/progress.py
       - src/auvid/settings.py
       - src/auvid/stages/__init__.py
@@ -477,6 +432,7 @@ stages:
       - src/auvid/vehicle/plant.py
       - src/auvid/vehicle/settings.py
       - src/auvid/vehicle/simulator.py
+      - src/auvid/vehicle/vessel.py
     params:
       - vehicle
       - maneuvers.sample_rate_hz
@@ -506,20 +462,11 @@ stages:
       - ${paths.tables}
       - ${paths.figures}
       - src/auvid/__init__.py
-      - src/auvid/_jit.py
       - src/auvid/artifacts.py
       - src/auvid/config.py
       - src/auvid/data/__init__.py
       - src/auvid/data/schema.py
-      - src/auvid/models/baselines.py
-      - src/auvid/models/dropout.py
       - src/auvid/models/dtcn.py
-      - src/auvid/models/engine.py
-      - src/auvid/models/ensemble.py
-      - src/auvid/models/features.py
-      - src/auvid/models/maneuvering.py
-      - src/auvid/models/optim.py
-      - src/auvid/models/stack.py
       - src/auvid/models/store.py
       - src/auvid/progress.py
       - src/auvid/reporting/__init__.py
@@ -538,10 +485,6 @@ stages:
       - src/auvid/tracking/registry.py
       - src/auvid/tracking/runs.py
       - src/auvid/tracking/tuning_log.py
-      - src/auvid/vehicle/__init__.py
-      - src/auvid/vehicle/kinematics.py
-      - src/auvid/vehicle/model.py
-      - src/auvid/vehicle/plant.py
     params:
       - report
     outs:

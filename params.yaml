@@ -419,6 +419,10 @@ train:
   - svr
   - rf
   - mechanistic
+  peers:
+  - hybrid
+  - sindy
+  - subnet
   history: 3
   svr:
     max_samples: 2000
@@ -433,6 +437,106 @@ train:
     alpha: 0.001
   mechanistic:
     alpha: 1.0e-06
+  hybrid:
+    backbone:
+      terms:
+        u:
+        - '1'
+        - gl
+        - v*v
+        - w*w
+        - q*q
+        - r*r
+        - delta*delta
+        - ds*ds
+        v:
+        - '1'
+        - v
+        - r
+        - p
+        - gl*phi
+        - abs(v)*v
+        - abs(r)*r
+        - v*r*r
+        - v*v*r
+        - delta
+        p:
+        - '1'
+        - v
+        - r
+        - p
+        - gl*phi
+        - abs(v)*v
+        - abs(r)*r
+        - v*r*r
+        - v*v*r
+        - delta
+        r:
+        - '1'
+        - v
+        - r
+        - p
+        - gl*phi
+        - abs(v)*v
+        - abs(r)*r
+        - v*r*r
+        - v*v*r
+        - delta
+        w:
+        - '1'
+        - gl
+        - w
+        - q
+        - gl*theta
+        - abs(w)*w
+        - abs(q)*q
+        - w*q*q
+        - w*w*q
+        - ds
+        q:
+        - '1'
+        - gl
+        - w
+        - q
+        - gl*theta
+        - abs(w)*w
+        - abs(q)*q
+        - w*q*q
+        - w*w*q
+        - ds
+      ridge: 1.0e-06
+      derivative_halfwidth: 1
+      min_speed_mps: 0.3
+    epochs: 8
+    horizons:
+    - 0
+    - 25
+    - 100
+    simulation_epochs: 2
+    stride: 10
+    batch_size: 64
+    lr_factor: 0.3
+    residual_bound: 2.0
+  sindy:
+    degree: 2
+    threshold: 0.02
+    alpha: 0.001
+    max_iter: 20
+    max_samples: 50000
+    discrete_time: true
+    unbias: false
+  subnet:
+    nx: 12
+    lag: null
+    hidden_nodes: 64
+    hidden_layers: 2
+    T: 50
+    n_its: 1500
+    batch_size: 256
+    stride: 1
+    val_freq: 100
+    lr: 0.001
+    verbose: false
   registry:
     register: true
     alias: champion
@@ -535,11 +639,15 @@ evaluate:
   - dbo-dtcn
   - dtcn
   - dtcn+mirror
+  - hybrid
+  - subnet
+  - sindy
   - persistence
   - arx
   - svr
   - rf
   - mechanistic
+  saturate_rudders: false
   references:
   - denoised
   - truth

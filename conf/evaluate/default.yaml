@@ -1,5 +1,9 @@
 # evaluate stage settings (see src/auvid/stages/evaluate.py)
-methods: [dbo-dtcn, dtcn, dtcn+mirror, persistence, arx, svr, rf, mechanistic]
+methods: [dbo-dtcn, dtcn, dtcn+mirror, hybrid, subnet, sindy, persistence, arx, svr, rf,
+          mechanistic]
+# Validation tests are sailed with the logged rudders; a rudder beyond a method's training range is
+# flagged (rudder_excess_deg), not changed. true: saturate it at that range instead.
+saturate_rudders: false
 # Score against: denoised (the kind of data the models were trained on) and, where a truth dataset
 # exists (simulated data), the clean truth. The first one is used for figures and Table 7. The
 # denoised reference still holds residual sensor noise: against it even the truth scores free-running

@@ -3,4 +3,4 @@ defaults:
   - default
   - _self_
 figures: false
-methods: [dbo-dtcn, dtcn, persistence, arx, rf, mechanistic]
+methods: [dbo-dtcn, dtcn, hybrid, subnet, sindy, persistence, arx, rf, mechanistic]

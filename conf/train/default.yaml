@@ -40,6 +40,10 @@ simulation:
 # never mixed into the paper's methods.
 mirror: [dtcn]
 baselines: [persistence, arx, svr, rf, mechanistic]
+# The field's methods beside the paper's (src/auvid/models/hybrid.py, peers.py): hybrid = a least-
+# squares manoeuvring model plus DTCN residuals trained for simulation (a grey box); sindy = PySINDy
+# (sparse regression with control); subnet = deepSI's SUBNET encoder state-space model
+peers: [hybrid, sindy, subnet]
 history: 3                # last samples of the window given to SVR/RF/ARX (flattened)
 svr:
   max_samples: 2000       # SVR training is O(n^2): a seeded random subsample of the fit windows
@@ -54,6 +58,49 @@ arx:
   alpha: 1.0e-3           # ridge penalty (scaled inputs)
 mechanistic:
   alpha: 1.0e-6           # ridge penalty on standardised Fossen regressors
+hybrid:
+  # The backbone of a vessel of family fossen6dof (the AUV): a reduced Abkowitz-style model in the
+  # prime system (src/auvid/models/maneuvering.py), not the simulator's structure. A vessel of
+  # family maneuvering (a ship) uses its own vehicle.maneuvering terms instead. gl = gL/U^2 carries
+  # what does not grow with U^2 (restoring moments, a constant-rpm thrust).
+  backbone:
+    terms:
+      u: ["1", "gl", "v*v", "w*w", "q*q", "r*r", "delta*delta", "ds*ds"]
+      v: &lat ["1", "v", "r", "p", "gl*phi", "abs(v)*v", "abs(r)*r", "v*r*r", "v*v*r", "delta"]
+      p: *lat
+      r: *lat
+      w: &vert ["1", "gl", "w", "q", "gl*theta", "abs(w)*w", "abs(q)*q", "w*q*q", "w*w*q", "ds"]
+      q: *vert
+    ridge: 1.0e-6
+    derivative_halfwidth: 1  # forward difference: what the Euler step predicts
+    min_speed_mps: 0.3
+  epochs: 8                 # one-step epochs of the residual networks
+  horizons: [0, 25, 100]    # truncation lengths swept (steps; 100 = 4 s, about a zigzag half-period)
+  simulation_epochs: 2
+  stride: 10                # a segment every max(stride, horizon / 2) samples
+  batch_size: 64
+  lr_factor: 0.3
+  residual_bound: 2.0       # |residual| <= 2 x the largest residual of the fit samples
+sindy:                      # src/auvid/models/peers.py SindySettings
+  degree: 2                 # polynomial library of the DOFs, attitude angles and rudders
+  threshold: 0.02           # STLSQ threshold on the RMS-scaled coefficients
+  alpha: 1.0e-3             # ridge weight per fit sample
+  max_iter: 20
+  max_samples: 50000
+  discrete_time: true       # fit the increment nu_{k+1} - nu_k
+  unbias: false
+subnet:                     # src/auvid/models/peers.py SubnetSettings (deepSI's SUBNET)
+  nx: 12                    # latent state size
+  lag: null                 # the encoder's past: the model window
+  hidden_nodes: 64
+  hidden_layers: 2
+  T: 50                     # truncated simulation length of the loss (2 s)
+  n_its: 1500               # Adam iterations
+  batch_size: 256
+  stride: 1
+  val_freq: 100             # validated on the early-stopping tails' simulation every 100
+  lr: 1.0e-3
+  verbose: false
 registry:
   register: true
   alias: champion

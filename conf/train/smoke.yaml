@@ -13,3 +13,11 @@ baselines: [persistence, arx, rf, mechanistic]
 rf:
   n_estimators: 8
   max_depth: 8
+peers: [hybrid, sindy, subnet]
+hybrid:
+  epochs: 1
+  horizons: [0, 10]
+  simulation_epochs: 1
+subnet:
+  n_its: 20
+  val_freq: 10

@@ -54,8 +54,8 @@ def test_fourdof_import_to_report_through_dvc_repro(scratch_clone):
     acc = pd.read_csv(work / "reports" / "tables" / "table6_accuracy.csv")
     assert set(acc["dof"]) == FOUR
     free = acc[acc["mode"] == "free-running"]
-    methods = {"dtcn", "dbo-dtcn", "arx", "rf", "mechanistic"}  # persistence: one-step only
-    assert set(free["method"]) == methods
+    methods = {"dtcn", "dbo-dtcn", "arx", "rf", "mechanistic", "hybrid", "sindy", "subnet"}
+    assert set(free["method"]) == methods  # persistence: one-step only
     for (method, test), g in free.groupby(["method", "test"]):
         assert set(g["dof"]) == FOUR, (method, test)
         for _, row in g.iterrows():

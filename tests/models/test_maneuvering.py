@@ -165,7 +165,7 @@ def test_predictor_interface_and_json_round_trip(tmp_path):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("v*w", r"term 'v\*w': 'w' is not a variable"),
+    ("v*s", r"term 'v\*s': 's' is not a variable"),
     ("v**2", r"term 'v\*\*2': '' is not a variable"),
     ("sin(v)", r"'sin\(v\)' is not a variable"),
 ])

@@ -49,9 +49,9 @@ def test_composed_study_config_carries_the_family(study_dir):
     ("kvlcc2", {"maneuvering": None}, r"vehicle: family maneuvering needs maneuvering"),
     ("kvlcc2", {"length_m": 0}, r"vehicle: length_m = 0.0 must be positive"),
     ("kvlcc2", {"mass": 1.0}, r"unknown key\(s\) vehicle.mass"),
-    ("kvlcc2", {"maneuvering": {"terms": {"w": ["1"]}, "ridge": 0.0, "derivative_halfwidth": 1,
+    ("kvlcc2", {"maneuvering": {"terms": {"x": ["1"]}, "ridge": 0.0, "derivative_halfwidth": 1,
                                 "min_speed_mps": 0.5}},
-     r"vehicle.maneuvering: maneuvering.terms: \['w'\] are not manoeuvring DOFs"),
+     r"vehicle.maneuvering: maneuvering.terms: \['x'\] are not manoeuvring DOFs"),
 ])
 def test_bad_vessels_name_what_to_give(name, change, message):
     data = {**load(name), **change}

@@ -3,8 +3,8 @@
 A free run that the plant stopped early (it left the training envelope, or went NaN) is scored
 on the simulated part only and marked ``complete = False`` with its ``stop_step`` and
 ``stop_reason``; summaries average complete runs only and count the stopped ones beside them.
-Rudders beyond the range a method was trained on are saturated by the plant and reported per
-run (``rudder_excess_deg``), never silently.
+Every plant is given the logged rudders; those beyond the range a method was trained on are
+reported per run (``rudder_excess_deg``) and, only with ``saturate_rudders``, saturated there.
 """
 
 from __future__ import annotations
@@ -44,7 +44,8 @@ def moving_dofs(tables: dict, dofs: list[str]) -> dict[tuple[str, str], bool]:
     return {k: v >= MOVES_FRACTION * top[k[1]] and v > 0 for k, v in std.items()}
 
 
-def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str]):
+def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str],
+                saturate_rudders: bool = False):
     """Predictions of every (method, seed) on every test: {(method, seed): {test: Prediction}}.
     ``predictors``: {(method, seed): (predictor, envelope)}."""
     from auvid.models.ensemble import EnsemblePlant
@@ -64,7 +65,7 @@ def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str]):
                 preds[n].one_step_rows, preds[n].one_step = rows, y_hat
         if "free-running" in modes and method != "persistence":  # a one-step floor only
             plant = EnsemblePlant(pred, meta["inputs"], meta["window"], meta["dt"], envelope,
-                                  meta["dofs"], method)
+                                  meta["dofs"], method, saturate_rudders)
             arrays = [test_arrays(tables[n]) for n in names]
             run = free_run(plant, [a[0] for a in arrays], [a[1] for a in arrays])
             for i, n in enumerate(names):

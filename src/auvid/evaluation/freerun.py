@@ -39,7 +39,7 @@ def free_run(plant, states_list: list[np.ndarray], rudders_list: list[np.ndarray
 
     A test whose simulation leaves the plant's envelope (or goes NaN) stops there and drops out;
     the others go on. Tests are padded to the longest with their last rudders. Rudders beyond the
-    range the plant was trained on are saturated by the plant and reported per test.
+    range the plant was trained on are reported per test (and saturated where the plant does).
     """
     W = plant.window
     T = max(len(s) for s in states_list)

@@ -71,7 +71,7 @@ def evaluate(models_dir: Path, truth_dir: Path, s: EvaluateSettings) -> Evaluati
         for seed in method_seeds(meta, m):
             predictors[(m, seed)] = (load_predictor(Path(models_dir), m, seed)[0],
                                      scaling_of(meta, m)[1])
-    preds = accuracy.predict_all(predictors, meta, tables, list(s.modes))
+    preds = accuracy.predict_all(predictors, meta, tables, list(s.modes), s.saturate_rudders)
     scored = dict(preds)
     if truth is not None:
         # The simulator's clean states as if they were a model's free run: the best any model can

@@ -18,6 +18,7 @@ class EvaluateSettings:
     figures: bool
     num_threads: int
     improvement_pairs: tuple[tuple[str, str], ...]
+    saturate_rudders: bool  # false: validation tests sailed with the logged rudders
 
     def check(self) -> None:
         bad = [r for r in self.references if r not in REFERENCES]

@@ -6,6 +6,8 @@
     models/<dtcn method>/s<seed>/<dof>/weights.pt + model.json
     models/<arx|svr|rf>/s<seed>/<dof>.joblib
     models/mechanistic/coefficients.json
+    models/hybrid/backbone.json, models/hybrid/s<seed>/<dof>/weights.pt + model.json
+    models/sindy/s<seed>/model.json, models/subnet/s<seed>/model.pt
 
 (see ``auvid.models.identify``). ``load_ensemble(models_dir, method, seed=...)`` gives an
 ``EnsemblePlant``: it keeps its own window of past
@@ -26,12 +28,14 @@ import numpy as np
 
 from auvid.data.schema import RUDDERS, STATE, integrated_eta
 from auvid.models.features import Envelope, Scaler
+from auvid.models.store import load_dtcn  # noqa: F401 (re-exported: the loader of a DTCN folder)
 from auvid.vehicle.plant import PlantDiverged
 
 MANIFEST = "manifest.json"
 DTCN_METHODS = ("dtcn", "dbo-dtcn")
 WINDOW_METHODS = ("arx", "svr", "rf")
-METHODS = DTCN_METHODS + WINDOW_METHODS + ("mechanistic", "persistence")
+PEER_METHODS = ("hybrid", "sindy", "subnet")
+METHODS = DTCN_METHODS + WINDOW_METHODS + PEER_METHODS + ("mechanistic", "persistence")
 
 
 def read_manifest(models_dir: Path) -> dict:
@@ -40,21 +44,6 @@ def read_manifest(models_dir: Path) -> dict:
         raise FileNotFoundError(f"{path} not found: no trained models in {models_dir} "
                                 "(run `auvid train` first)")
     return json.loads(path.read_text())
-
-
-def load_dtcn(folder: Path):
-    import torch
-
-    from auvid.models.dtcn import DTCN, DTCNConfig
-
-    info_path, weights = Path(folder) / "model.json", Path(folder) / "weights.pt"
-    for p in (info_path, weights):
-        if not p.is_file():
-            raise FileNotFoundError(f"{p} not found: incomplete model folder (re-run `auvid train`)")
-    info = json.loads(info_path.read_text())
-    model = DTCN(DTCNConfig(**info["config"]))
-    model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
-    return model.eval(), info
 
 
 def method_seeds(meta: dict, method: str) -> list[int | None]:
@@ -98,6 +87,24 @@ def load_predictor(models_dir: Path, method: str, seed: int | None = None):
     if meta["methods"][method]["kind"] == "dtcn":
         models = [load_dtcn(folder / d)[0] for d in dofs]
         return baselines.DTCNPredictor(method, models, dofs, scaler, target), meta
+    if meta["methods"][method]["kind"] == "hybrid":
+        from auvid.models.hybrid import HybridPredictor
+        from auvid.models.maneuvering import load_maneuvering
+
+        info = meta["methods"][method]
+        residual = baselines.DTCNPredictor(method, [load_dtcn(folder / d)[0] for d in dofs], dofs,
+                                           scaler, "next")
+        return HybridPredictor(load_maneuvering(models_dir / info["backbone"]), residual,
+                               scaling_of(meta, method)[1], np.asarray(info["residual_bound"]),
+                               list(dofs)), meta
+    if meta["methods"][method]["kind"] in ("sindy", "subnet"):
+        from auvid.models import peers
+
+        path = folder / meta["methods"][method]["file"]
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} not found (re-run `auvid train`)")
+        load = peers.load_sindy if method == "sindy" else peers.load_subnet
+        return load(path), meta
     if method in WINDOW_METHODS:
         import joblib
 
@@ -123,13 +130,14 @@ class EnsemblePlant:
     """A ``Plant`` made of one-step models: reset(state12, rudders), step(rudders) -> state12."""
 
     def __init__(self, predictor, inputs: list[str], window: int, dt: float, envelope: Envelope,
-                 dofs: list[str], method: str = "model"):
+                 dofs: list[str], method: str = "model", saturate_rudders: bool = True):
         unknown = [d for d in dofs if d not in STATE[:6]]
         if not dofs or unknown:
             raise ValueError(f"EnsemblePlant: dofs {list(dofs)} must be a non-empty subset of "
                              f"{list(STATE[:6])}")
         self.predictor, self.inputs, self.window, self.dt = predictor, list(inputs), int(window), dt
         self.envelope, self.dofs, self.method = envelope, list(dofs), method
+        self.saturate_rudders = bool(saturate_rudders)
         self.current_ned = np.zeros(3)
         self._cols = []  # (source, index) of each input: 0 = state, 1 = rudders
         for c in self.inputs:
@@ -147,8 +155,9 @@ class EnsemblePlant:
         self._min_speed = getattr(predictor, "min_speed_mps", None)
         lo = dict(zip(envelope.names, np.asarray(envelope.lo_data), strict=False))
         hi = dict(zip(envelope.names, np.asarray(envelope.hi_data), strict=False))
-        # Rudders beyond the trained range are saturated there, never extrapolated; every
-        # saturation is recorded (``rudder_excess``) so that callers can flag or refuse it.
+        # Rudders beyond the trained range are recorded (``rudder_excess``) so that callers can
+        # flag them; with ``saturate_rudders`` they are also saturated there (a controller's
+        # plant), else given to the model as they are (a validation test sailed as logged).
         self.rudder_low = np.array([lo.get(r, -np.inf) for r in RUDDERS])
         self.rudder_high = np.array([hi.get(r, np.inf) for r in RUDDERS])
         self.rudder_excess = np.zeros((0, 2))  # per batch row: largest |rudder - range| [rad]
@@ -190,13 +199,14 @@ class EnsemblePlant:
         self._check(state, rudders)
 
     def _clip(self, rudders: np.ndarray) -> np.ndarray:
+        """The rudders the model is given (saturated or not), their excess recorded."""
         clipped = np.clip(rudders, self.rudder_low, self.rudder_high)
         excess = np.abs(rudders - clipped)
         if self.rudder_excess.shape == excess.shape:
             np.maximum(self.rudder_excess, excess, out=self.rudder_excess)
         else:
             self.rudder_excess = excess.copy()
-        return clipped
+        return clipped if self.saturate_rudders else np.asarray(rudders, dtype=float)
 
     def _check(self, state, rudders, features=None) -> None:
         """Raise ``PlantDiverged`` on a NaN state or one outside the envelope (``features``: the

@@ -6,7 +6,8 @@ untuned DTCN (``dtcn``, conf/model's hyperparameters) and, when tuned values exi
 (a stack pads every GRU to its largest hidden size, and its dropout masks are drawn for the whole
 stack: an ensemble's training does not depend on what else is trained); the methods of
 ``train.mirror`` again on the training tests plus their port/starboard mirror images
-(``dtcn+mirror``, ``dbo-dtcn+mirror``); then the baselines of ``train.baselines``. It returns the
+(``dtcn+mirror``, ``dbo-dtcn+mirror``); then the baselines of ``train.baselines`` and the field's
+methods of ``train.peers`` (the grey-box ``hybrid``, ``sindy``, ``subnet``). It returns the
 summary rows (one per method, seed and DOF) and the fitted results; the stage logs them.
 
 Layout of ``models/`` (read by ``auvid.models.ensemble`` without MLflow)::
@@ -15,10 +16,13 @@ Layout of ``models/`` (read by ``auvid.models.ensemble`` without MLflow)::
     <dtcn method>/s<seed>/<dof>/weights.pt + model.json
     <arx|svr|rf>/s<seed>/<dof>.joblib
     mechanistic/coefficients.json          (least squares: the same for every seed)
+    hybrid/backbone.json + hybrid/s<seed>/<dof>/weights.pt + model.json   (the grey box)
+    sindy/s<seed>/model.json, subnet/s<seed>/model.pt                      (the peers)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 import warnings
@@ -118,7 +122,9 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
     n_seeds = len(train.seeds)
     n_base = sum(n_seeds for k in ("arx", "svr", "rf") if k in train.baselines) + \
         int("persistence" in train.baselines) + \
-        int("mechanistic" in train.baselines and physics is not None)
+        int("mechanistic" in train.baselines and physics is not None) + \
+        n_seeds * int("hybrid" in train.peers and physics is not None) + \
+        n_seeds * len([p for p in ("sindy", "subnet") if p in train.peers])
     monitor.start((len(methods) + len(mirror_methods)) * n_seeds,
                   max_epochs(FitSettings.from_train(train, 0)), n_base)
     for suffix, mirror, group in [("", False, methods)] + (
@@ -152,6 +158,9 @@ def identify(folder: Path, model: ModelSettings, train: TrainSettings, tuned, st
                 "source": "conf/model" if base == "dtcn" else "tuned hyperparameters"}
     plain = out.data["plain"]
     _baselines(out, plain, train, staging, physics, monitor)
+    if "hybrid" in train.peers:
+        _fit_hybrid(out, plain, model, train, staging, physics, monitor, data_hash)
+    _fit_peers(out, plain, train, staging, monitor)
     store.write_manifest(staging, plain, out.methods, data_hash, seeds=list(train.seeds),
                          datasets={k: {"scaler": v.scaler.to_dict(), "envelope": v.envelope.to_dict()}
                                    for k, v in out.data.items()})
@@ -193,6 +202,71 @@ def _baselines(out: Identified, data: TrainingData, train: TrainSettings, stagin
         out.results[("persistence", 0)] = (baselines.Persistence(data.dofs), 0.0)
         out.methods["persistence"] = {"kind": "persistence", "seeds": None, "data": "plain"}
         monitor.baseline_done("persistence", None)
+
+
+def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train: TrainSettings,
+                staging: Path, physics, monitor: Monitor, data_hash: str) -> None:
+    """The grey box (``auvid.models.hybrid``) on every seed: one least-squares backbone (the
+    vessel's manoeuvring terms, or ``train.hybrid.backbone`` for a Fossen-family vessel), then
+    each seed's residual networks."""
+    from auvid.models import store
+    from auvid.models.hybrid import NAME, fit_hybrid
+    from auvid.models.maneuvering import fit_maneuvering, save_maneuvering, usable_terms
+
+    if physics is None:
+        warnings.warn("hybrid skipped: no vehicle description (its backbone needs the length)",
+                      stacklevel=2)
+        return
+    family = getattr(physics, "family", "fossen6dof")
+    terms = physics.maneuvering if family == "maneuvering" else train.hybrid.backbone
+    if family != "maneuvering":  # generic terms: those of DOFs the data lack go
+        kept, dropped = usable_terms(terms.terms, data.dofs)
+        if dropped:
+            warnings.warn(f"hybrid backbone: train.hybrid.backbone terms {dropped} need DOFs the "
+                          f"data lack (DOFs {list(data.dofs)}): left out", stacklevel=2)
+        terms = dataclasses.replace(terms, terms=kept)
+    backbone = fit_maneuvering(list(data.tables.values()), data.dofs, terms, physics.length_m,
+                               physics.gravity, data.dt, data.inputs)
+    (staging / NAME).mkdir(parents=True, exist_ok=True)
+    save_maneuvering(backbone, staging / NAME / "backbone.json")
+    horizons, tails, bound = {}, {}, None
+    for seed in train.seeds:
+        fitted = fit_hybrid(data, backbone, model, FitSettings.from_train(train, int(seed)),
+                            train.hybrid, int(seed))
+        for r in fitted.results:
+            store.save_dtcn(staging / NAME / f"s{seed}" / r.dof, r, fitted.data, NAME, data_hash)
+        out.results[(NAME, int(seed))] = (fitted.predictor, fitted.wall_s)
+        out.data[NAME] = fitted.data
+        horizons[str(seed)], bound = fitted.horizon, fitted.predictor.bound
+        tails[str(seed)] = {str(h): v for h, v in fitted.tail_scores.items()}
+        monitor.baseline_done(NAME, int(seed))
+    out.methods[NAME] = {"kind": NAME, "seeds": [int(s) for s in train.seeds], "data": NAME,
+                         "backbone": f"{NAME}/backbone.json",
+                         "backbone_terms": "vehicle.maneuvering" if family == "maneuvering"
+                         else "train.hybrid.backbone",
+                         "horizon": horizons, "tail_mse": tails,
+                         "residual_bound": [float(b) for b in bound]}
+
+
+def _fit_peers(out: Identified, data: TrainingData, train: TrainSettings, staging: Path,
+               monitor: Monitor) -> None:
+    """The field's black boxes from their own libraries (``auvid.models.peers``): PySINDy's
+    sparse regression with control, deepSI's SUBNET; one fit per seed."""
+    from auvid.models import peers
+
+    kinds = {"sindy": (peers.fit_sindy, peers.save_sindy, "model.json"),
+             "subnet": (peers.fit_subnet, peers.save_subnet, "model.pt")}
+    for kind, (fit_, save, file) in kinds.items():
+        if kind not in train.peers:
+            continue
+        for seed in train.seeds:
+            start = time.perf_counter()
+            model = fit_(data, getattr(train, kind), int(seed))
+            save(model, staging / kind / f"s{seed}" / file)
+            out.results[(kind, int(seed))] = (model, time.perf_counter() - start)
+            monitor.baseline_done(kind, int(seed))
+        out.methods[kind] = {"kind": kind, "file": file, "seeds": [int(s) for s in train.seeds],
+                             "data": "plain"}
 
 
 def _fit_maneuvering(data: TrainingData, train: TrainSettings, staging: Path, vessel):

@@ -1,14 +1,16 @@
-"""A surface ship's standard manoeuvring model, fitted by least squares from free-running tests.
+"""The standard manoeuvring model, fitted by least squares from free-running tests.
 
 Abkowitz-style polynomial regressors (Abkowitz 1964) in the prime system of SNAME (1950), on the
-DOFs the data have: 3-DOF surge-sway-yaw, or 4-DOF with roll. Per DOF, in acceleration form::
+DOFs the data have: a surface ship's 3-DOF surge-sway-yaw, or 4-DOF with roll; an underwater
+vehicle's six (the grey-box backbone of ``auvid.models.hybrid``). Per DOF, in acceleration form::
 
-    u_dot = U^2/L   * sum_j a_uj f_j'      v_dot = U^2/L   * sum_j a_vj f_j'
-    r_dot = U^2/L^2 * sum_j a_rj f_j'      p_dot = U^2/L^2 * sum_j a_pj f_j'
+    u_dot = U^2/L   * sum_j a_uj f_j'      (v, w alike)
+    r_dot = U^2/L^2 * sum_j a_rj f_j'      (p, q alike)
 
-with U = sqrt(u^2 + v^2) and each f_j' a product of the prime variables u' = u/U, v' = v/U,
-r' = rL/U, p' = pL/U, phi, delta (rudder, rad), n' = nL/U (propeller) and gl = gL/U^2 (for
-restoring moments, which do not grow with U^2). Written in forces, M nu_dot = tau(nu, delta, n),
+with U = sqrt(u^2 + v^2 + w^2) and each f_j' a product of the prime variables u' = u/U, v' = v/U,
+w' = w/U, p' = pL/U, q' = qL/U, r' = rL/U, phi, theta, delta (rudder, rad), ds (stern planes, rad),
+n' = nL/U (propeller) and gl = gL/U^2 (for restoring moments and constant forces, which do not
+grow with U^2). Written in forces, M nu_dot = tau(nu, delta, n),
 a constant mass matrix M (rigid body and added mass) only mixes the rows, so with the same terms
 in the coupled rows the acceleration form is the same model, and its least-squares fit needs no
 mass, inertia or added mass. Discrete one-step form, as the other baselines::
@@ -17,7 +19,8 @@ mass, inertia or added mass. Discrete one-step form, as the other baselines::
 
 ``ManeuveringModel.predict(x, state, rudders)`` has the interface of ``auvid.models.baselines``
 (next body velocities of the modelled DOFs); ``free_run`` feeds a model its own predictions over
-a whole test, with the recorded rudder and propeller inputs. Pure numpy.
+a whole test, with the recorded rudder and propeller inputs. Numpy; ``prime_variables``,
+``design`` and ``Term`` also take torch tensors (the hybrid's training).
 """
 
 from __future__ import annotations
@@ -31,9 +34,12 @@ import numpy as np
 
 from auvid.data.schema import STATE
 
-VARIABLES = ("u", "v", "r", "p", "phi", "delta", "n", "gl")
-DOFS = ("u", "v", "p", "r")
-LENGTH_POWER = {"u": 1, "v": 1, "p": 2, "r": 2}  # nu_dot = U^2 / L^k * f'
+VARIABLES = ("u", "v", "w", "r", "p", "q", "phi", "theta", "delta", "ds", "n", "gl")
+DOFS = ("u", "v", "w", "p", "q", "r")
+LENGTH_POWER = {"u": 1, "v": 1, "w": 1, "p": 2, "q": 2, "r": 2}  # nu_dot = U^2 / L^k * f'
+# variables that only a vehicle modelling these DOFs has
+NEEDS = {"p": "p", "phi": "p", "w": "w", "q": "q", "theta": "q", "ds": "w"}
+_NEEDS_TEXT = {"p": "roll (p, phi)", "w": "heave (w, ds)", "q": "pitch (q, theta)"}
 _FACTOR = re.compile(r"^(?:abs\((?P<abs>[a-z]+)\)|(?P<name>[a-z]+))(?:\^(?P<pow>[1-9]))?$")
 
 
@@ -54,11 +60,13 @@ class Term:
     def variables(self) -> set[str]:
         return {name for name, _, _ in self.factors}
 
-    def __call__(self, values: dict[str, np.ndarray]) -> np.ndarray:
-        out = np.ones_like(next(iter(values.values())))
+    def __call__(self, values: dict) -> np.ndarray:
+        """The regressor on ``values`` (numpy arrays or torch tensors alike)."""
+        first = next(iter(values.values()))
+        out = first * 0.0 + 1.0
         for name, power, absolute in self.factors:
             x = values[name]
-            out = out * (np.abs(x) if absolute else x) ** power
+            out = out * abs(x) ** power if absolute else out * x ** power
         return out
 
 
@@ -78,22 +86,40 @@ def parse_term(text: str) -> Term:
     return Term(compact, tuple(factors))
 
 
-def prime_variables(state: np.ndarray, delta: np.ndarray, n: np.ndarray | None, length: float,
-                    gravity: float, min_speed: float) -> dict[str, np.ndarray]:
-    """The prime-system variables of ``state`` (B, 12) [SNAME 1950 non-dimensionalisation]."""
-    u, v = state[:, STATE.index("u")], state[:, STATE.index("v")]
-    U = np.hypot(u, v)
-    slow = np.flatnonzero(~(U >= min_speed))
-    if slow.size:
-        raise ManeuveringError(f"speed U = {U[slow[0]]:.3g} m/s at row {int(slow[0])} is below "
-                               f"maneuvering.min_speed_mps = {min_speed:g} (the prime system "
-                               "divides by U)")
+def prime_variables(state, delta, n, length: float, gravity: float, min_speed: float,
+                    ds=None) -> dict:
+    """The prime-system variables of ``state`` (B, 12) [SNAME 1950 non-dimensionalisation], with
+    U = sqrt(u^2 + v^2 + w^2). Numpy arrays, or torch tensors (in training: there U is floored at
+    ``min_speed`` instead of refused). ``ds``: the stern planes (delta2), where modelled."""
+    torch_ = type(state).__module__.startswith("torch")
+    xp = __import__("torch") if torch_ else np
+    u, v, w = state[:, STATE.index("u")], state[:, STATE.index("v")], state[:, STATE.index("w")]
+    U = xp.hypot(xp.hypot(u, v), w)  # hypot(a, 0) = |a|: a ship's U is hypot(u, v) exactly
+    if torch_:
+        U = xp.clamp(U, min=min_speed)
+    else:
+        slow = np.flatnonzero(~(U >= min_speed))
+        if slow.size:
+            raise ManeuveringError(f"speed U = {U[slow[0]]:.3g} m/s at row {int(slow[0])} is below "
+                                   f"maneuvering.min_speed_mps = {min_speed:g} (the prime system "
+                                   "divides by U)")
     out = {"u": u / U, "v": v / U, "r": state[:, STATE.index("r")] * length / U,
            "p": state[:, STATE.index("p")] * length / U, "phi": state[:, STATE.index("phi")],
-           "delta": np.asarray(delta, dtype=float), "gl": gravity * length / U ** 2}
+           "delta": delta if torch_ else np.asarray(delta, dtype=float),
+           "gl": gravity * length / U ** 2}
+    out.update(w=w / U, q=state[:, STATE.index("q")] * length / U,
+               theta=state[:, STATE.index("theta")])
+    if ds is not None:
+        out["ds"] = ds if torch_ else np.asarray(ds, dtype=float)
     if n is not None:
-        out["n"] = np.asarray(n, dtype=float) * length / U
+        out["n"] = (n if torch_ else np.asarray(n, dtype=float)) * length / U
     return out
+
+
+def speed_squared(state):
+    """U^2 = u^2 + v^2 + w^2 of ``state`` (B, 12), as ``prime_variables`` has U."""
+    xp = __import__("torch") if type(state).__module__.startswith("torch") else np
+    return xp.hypot(xp.hypot(state[:, 0], state[:, 1]), state[:, 2]) ** 2
 
 
 def _check_terms(terms: dict[str, list[Term]], dofs: list[str], has_n: bool) -> None:
@@ -102,18 +128,37 @@ def _check_terms(terms: dict[str, list[Term]], dofs: list[str], has_n: bool) -> 
             raise ManeuveringError(f"maneuvering.terms has no entry for DOF {dof!r} (the data "
                                    f"have {dofs})")
         for term in terms[dof]:
-            if term.variables & {"p", "phi"} and "p" not in dofs:
+            lacking = sorted({NEEDS[v] for v in term.variables if v in NEEDS} - set(dofs))
+            if lacking:
                 raise ManeuveringError(f"vehicle.maneuvering.terms.{dof}: term {term.text!r} "
-                                       f"needs roll (p, phi), which the data lack (DOFs {dofs}); "
-                                       "drop it")
+                                       f"needs {' and '.join(_NEEDS_TEXT[d] for d in lacking)}, "
+                                       f"which the data lack (DOFs {dofs}); drop it")
             if "n" in term.variables and not has_n:
                 raise ManeuveringError(f"vehicle.maneuvering.terms.{dof}: term {term.text!r} "
                                        "needs the propeller speed n, which the data lack; drop "
                                        "it or import column n")
 
 
-def design(terms: list[Term], values: dict[str, np.ndarray]) -> np.ndarray:
-    return np.stack([t(values) for t in terms], axis=1)
+def usable_terms(terms: dict, dofs: list[str]) -> tuple[dict, list[str]]:
+    """``terms`` (DOF -> term texts) restricted to ``dofs``, without the terms that need a DOF the
+    data lack; and the dropped terms, as ``dof: term``."""
+    kept, dropped = {}, []
+    for dof, texts in terms.items():
+        if dof not in dofs:
+            continue
+        kept[dof] = []
+        for text in texts:
+            need = {NEEDS[v] for v in parse_term(text).variables if v in NEEDS}
+            (kept[dof].append(text) if need <= set(dofs) else dropped.append(f"{dof}: {text}"))
+    return kept, dropped
+
+
+def design(terms: list[Term], values: dict) -> np.ndarray:
+    """(B, K) regressors (numpy) or tensor (torch) of ``terms``."""
+    first = next(iter(values.values()))
+    xp = __import__("torch") if type(first).__module__.startswith("torch") else np
+    return xp.stack([t(values) for t in terms], axis=1) if xp is np else \
+        xp.stack([t(values) for t in terms], dim=1)
 
 
 # ---- the model ----------------------------------------------------------------------------------
@@ -137,16 +182,19 @@ class ManeuveringModel:
         self._terms = {d: [parse_term(t) for t in self.terms[d]] for d in self.dofs}
         self._dof_index = [STATE.index(d) for d in self.dofs]
         self._uses_n = any("n" in t.variables for d in self.dofs for t in self._terms[d])
+        self.uses_ds = any("ds" in t.variables for d in self.dofs for t in self._terms[d])
 
-    def nu_dot(self, state: np.ndarray, delta: np.ndarray, n: np.ndarray | None) -> np.ndarray:
-        """(B, D) body accelerations of ``dofs`` at ``state`` (B, 12), rudder ``delta`` (B,)."""
+    def nu_dot(self, state: np.ndarray, delta: np.ndarray, n: np.ndarray | None,
+               ds: np.ndarray | None = None) -> np.ndarray:
+        """(B, D) body accelerations of ``dofs`` at ``state`` (B, 12), rudder ``delta`` (B,) and
+        stern planes ``ds`` (B,, where the terms use them)."""
         if self._uses_n and n is None:
             if self.n_nominal_rps is None:
                 raise ManeuveringError("the model uses the propeller speed n: give it")
             n = np.full(len(state), self.n_nominal_rps)
         values = prime_variables(state, delta, n if self._uses_n else None, self.length_m,
-                                 self.gravity, self.min_speed_mps)
-        U2 = np.hypot(state[:, 0], state[:, 1]) ** 2
+                                 self.gravity, self.min_speed_mps, ds)
+        U2 = speed_squared(state)
         out = np.empty((len(state), len(self.dofs)))
         for i, d in enumerate(self.dofs):
             f = design(self._terms[d], values) @ self.coefficients[d]
@@ -159,8 +207,9 @@ class ManeuveringModel:
         state = np.asarray(state, dtype=float)
         if n is None and self.inputs and "n" in self.inputs and x is not None:
             n = np.asarray(x)[:, -1, self.inputs.index("n")]
-        rudder = np.asarray(rudders, dtype=float)[:, 0]
-        return state[:, self._dof_index] + self.dt * self.nu_dot(state, rudder, n)
+        rudders = np.asarray(rudders, dtype=float)
+        ds = rudders[:, 1] if self.uses_ds else None
+        return state[:, self._dof_index] + self.dt * self.nu_dot(state, rudders[:, 0], n, ds)
 
     def to_dict(self) -> dict:
         return {"family": "maneuvering", "dofs": self.dofs, "length_m": self.length_m,
@@ -225,10 +274,11 @@ def fit_maneuvering(tables: list, dofs: list[str], settings, length_m: float, gr
         ks, d = derivative_target(state[:, [STATE.index(c) for c in dofs]], dt,
                                   settings.derivative_halfwidth)
         n = frame["n"].to_numpy(dtype=float) if has_n else None
+        ds = frame["delta2"].to_numpy(dtype=float)[ks] if "delta2" in frame.columns else None
         values = prime_variables(state[ks], frame["delta1"].to_numpy(dtype=float)[ks],
                                  None if n is None else n[ks], length_m, gravity,
-                                 settings.min_speed_mps)
-        U2 = np.hypot(state[ks, 0], state[ks, 1]) ** 2
+                                 settings.min_speed_mps, ds)
+        U2 = speed_squared(state[ks])
         rows.append(values)
         targets.append(d * np.array([length_m ** LENGTH_POWER[c] for c in dofs]) / U2[:, None])
         if n is not None:

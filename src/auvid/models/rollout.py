@@ -46,13 +46,17 @@ class RolloutPlan:
     x_mean: torch.Tensor | None = None  # (F,)
     x_std: torch.Tensor | None = None
     dt: float = 0.0
+    # grey box (``auvid.models.hybrid``): the physics backbone's part of each model's output, from
+    # the window's last row, (B, M, F) -> (B, M) in scaled target units; the networks add theirs
+    backbone: object | None = None
 
     @classmethod
     def build(cls, kind: str, model_dofs: list[str], inputs: list[str], dofs: list[str],
-              scaler: Scaler, target: str, dt: float, groups: list[int] | None = None) -> RolloutPlan:
+              scaler: Scaler, target: str, dt: float, groups: list[int] | None = None,
+              backbone=None) -> RolloutPlan:
         """``kind`` dof or ensemble; ``model_dofs[m]`` the DOF of model m; ``dofs`` every modelled
         DOF (the target scaling's order); ``groups[m]`` the ensemble of model m (ensemble plans,
-        default: all one ensemble)."""
+        default: all one ensemble); ``backbone``: see the field."""
         M, F = len(model_dofs), len(inputs)
         cols = [inputs.index(d) for d in model_dofs]
         x_std, x_mean = np.asarray(scaler.x_std, float), np.asarray(scaler.x_mean, float)
@@ -93,7 +97,8 @@ class RolloutPlan:
         return cls(groups=torch.tensor(g), columns=torch.tensor(cols),
                    gain=torch.tensor(gain, dtype=torch.float32),
                    offset=torch.tensor(offset, dtype=torch.float32), increment=inc,
-                   simulated=torch.tensor(sim), n_groups=int(sim.shape[0]), **extra)
+                   simulated=torch.tensor(sim), n_groups=int(sim.shape[0]), backbone=backbone,
+                   **extra)
 
     def _attitude(self, row: torch.Tensor, prev: torch.Tensor) -> torch.Tensor:
         """Integrate phi, theta over one step (trapezoid) from the rates in ``prev`` (step k) and
@@ -138,6 +143,8 @@ class RolloutPlan:
         preds = []
         for h in range(horizon):
             out = net(win[:, groups])  # (B, M)
+            if self.backbone is not None:
+                out = out + self.backbone(win[:, groups, -1])
             last = win[:, groups, -1, cols.to(segments.device)]  # (B, M)
             value = self.gain * out + self.offset + (last if self.increment else 0.0)
             data_row = segments[:, None, window + h].expand(B, G, segments.shape[-1])

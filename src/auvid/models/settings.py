@@ -11,7 +11,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 from auvid.data.schema import AUTO, auto_inputs
+from auvid.models.peers import SindySettings, SubnetSettings
 from auvid.settings import SettingsError
+from auvid.vehicle.vessel import ManeuveringSettings
 
 # The four hyperparameters of Table 5 (Sec. 5.1): the names used by conf/model (untuned defaults),
 # conf/tune (search space), the tuned-values file and the tables.
@@ -154,6 +156,46 @@ class RegistrySettings:
 
 
 @dataclass(frozen=True)
+class HybridSettings:
+    """``train.hybrid``: the grey box (``auvid.models.hybrid``): the backbone's terms where the vessel has none, and how the residual
+    networks are trained.
+
+    Args:
+        backbone: manoeuvring-model settings (terms per DOF, ridge, derivative half-width,
+            minimum speed; ``auvid.vehicle.vessel.ManeuveringSettings``) for a vessel of the
+            ``fossen6dof`` family; a ``maneuvering`` vessel uses its own.
+        epochs: one-step epochs of the residual networks.
+        horizons: truncation lengths (steps) of the simulation training swept; 0 is the one-step
+            training alone. The one with the lowest free-running error on the early-stopping
+            tails is kept.
+        simulation_epochs: epochs of each simulation training.
+        stride: one rollout segment every ``stride`` samples.
+        batch_size: segments per batch of the simulation training.
+        lr_factor: its learning rate is conf/model's ``lr`` x this.
+        residual_bound: each residual is clipped at this x the largest one of the fit samples.
+    """
+
+    backbone: ManeuveringSettings
+    epochs: int
+    horizons: tuple[int, ...]
+    simulation_epochs: int
+    stride: int
+    batch_size: int
+    lr_factor: float
+    residual_bound: float
+
+    def check(self) -> None:
+        if self.epochs < 1 or self.simulation_epochs < 1 or self.stride < 1 or self.batch_size < 1:
+            raise SettingsValueError("train.hybrid: epochs, simulation_epochs, stride and "
+                                     "batch_size must be >= 1")
+        if not self.horizons or any(h < 0 for h in self.horizons):
+            raise SettingsValueError(f"train.hybrid.horizons={list(self.horizons)}: list steps "
+                                     ">= 0 (0: one-step training only)")
+        if not self.lr_factor > 0 or not self.residual_bound > 0:
+            raise SettingsValueError("train.hybrid: lr_factor and residual_bound must be > 0")
+
+
+@dataclass(frozen=True)
 class TrainSettings:
     """``conf/train``: what is trained, on which samples, for how long, on how many seeds."""
 
@@ -170,11 +212,15 @@ class TrainSettings:
     simulation: SimulationTraining
     mirror: tuple[Literal["dtcn", "dbo-dtcn"], ...]  # methods also trained on mirror images
     baselines: tuple[str, ...]
+    peers: tuple[str, ...]  # the field's methods beside the paper's: hybrid, sindy, subnet
     history: int
     svr: SVRSettings
     rf: RFSettings
     arx: RidgeSettings
     mechanistic: RidgeSettings
+    hybrid: HybridSettings
+    sindy: SindySettings
+    subnet: SubnetSettings
     registry: RegistrySettings
 
     def check(self) -> None:
@@ -192,6 +238,11 @@ class TrainSettings:
         unknown = [b for b in self.baselines if b not in BASELINES]
         if unknown:
             raise SettingsValueError(f"train.baselines: unknown {unknown}; choose from {list(BASELINES)}")
+        unknown = [b for b in self.peers if b not in PEERS]
+        if unknown:
+            raise SettingsValueError(f"train.peers: unknown {unknown}; choose from {list(PEERS)}")
+        self.hybrid.check()
 
 
 BASELINES = ("persistence", "arx", "svr", "rf", "mechanistic")
+PEERS = ("hybrid", "sindy", "subnet")

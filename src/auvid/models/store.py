@@ -19,7 +19,7 @@ def save_dtcn(folder: Path, result, data, method: str, data_hash: str) -> None:
 
 def dtcn_info(result, data, method: str, data_hash: str) -> dict:
     """What ``model.json`` says of a trained DTCN: its config (rebuilt by
-    ``auvid.models.ensemble.load_dtcn``), hyperparameters, epoch selection and inputs."""
+    ``load_dtcn``), hyperparameters, epoch selection and inputs."""
     return {"method": method, "dof": result.dof, "seed": result.spec.seed,
             "config": result.model.cfg.to_dict(), "hparams": result.hparams,
             "val_rmse": result.val_rmse, "epochs": result.epochs, "best_epoch": result.best_epoch,
@@ -58,3 +58,19 @@ def write_manifest(folder: Path, data, methods: dict, data_hash: str, seeds: lis
             "scaler": data.scaler.to_dict(), "envelope": data.envelope.to_dict(),
             "source": data.source, "data_hash": data_hash, "methods": methods}
     (Path(folder) / MANIFEST).write_text(json.dumps(meta, indent=2))
+
+
+def load_dtcn(folder: Path):
+    """A saved DTCN (``weights.pt`` + ``model.json``) in eval mode, and its ``model.json``."""
+    import torch
+
+    from auvid.models.dtcn import DTCN, DTCNConfig
+
+    info_path, weights = Path(folder) / INFO, Path(folder) / WEIGHTS
+    for p in (info_path, weights):
+        if not p.is_file():
+            raise FileNotFoundError(f"{p} not found: incomplete model folder (re-run `auvid train`)")
+    info = json.loads(info_path.read_text())
+    model = DTCN(DTCNConfig(**info["config"]))
+    model.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
+    return model.eval(), info

@@ -403,10 +403,12 @@ def _ensemble_groups(specs: list[ModelSpec], data: TrainingData) -> list[int]:
 
 
 def fit_simulation(stack: Stack, data: TrainingData, sim: SimulationTraining,
-                   settings: FitSettings, on_epoch: EpochCallback | None = None) -> None:
+                   settings: FitSettings, on_epoch: EpochCallback | None = None,
+                   backbone=None) -> None:
     """Multiple-shooting training after the one-step epochs, at ``lr x sim.lr_factor``; per model,
     kept only where it lowers that model's multi-step early-stopping loss. ``ensemble`` mode needs
-    the stack to be whole ensembles (every modelled DOF once, in DOF order)."""
+    the stack to be whole ensembles (every modelled DOF once, in DOF order). ``backbone``: a grey
+    box's physics part (``RolloutPlan.backbone``), which the networks' outputs are added to."""
     import torch
 
     from auvid.models.lightning import KeepBest, RolloutLoss, StackDataModule, StackModule
@@ -416,7 +418,7 @@ def fit_simulation(stack: Stack, data: TrainingData, sim: SimulationTraining,
     dofs = [s.dof for s in specs]
     groups = _ensemble_groups(specs, data) if sim.mode == "ensemble" else None
     plan = RolloutPlan.build(sim.mode, dofs, data.inputs, data.dofs, data.scaler, data.target,
-                             data.dt, groups)
+                             data.dt, groups, backbone)
     seg_fit, seg_es = data.segments(sim.horizon, sim.stride)
     loss = RolloutLoss(plan, data.window, sim.horizon, sim.horizon_at)
     before = [net.member_state(i) for i in range(len(specs))]

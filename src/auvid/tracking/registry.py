@@ -8,7 +8,7 @@ A registered version's source is a plain run artifact folder, never a pickled mo
                          target, scaler, envelope, dt), with "format": FORMAT
 
 The folder is written by ``auvid.models.store.write_weights`` (the writer of ``models/``) and read
-back by ``auvid.models.ensemble.load_dtcn`` (its loader), so a registered DTCN is a ``models/``
+back by ``auvid.models.store.load_dtcn`` (its loader), so a registered DTCN is a ``models/``
 DTCN folder plus its scaling. ``mlflow.pytorch`` is not used: its pickle format executes whatever
 the pickle names when a colleague loads it, and it infers the environment unless told.
 ``mlflow.register_model`` is not used either: MLflow 3 registers LoggedModels only, so versions
@@ -206,8 +206,7 @@ def load_registered_dtcn(uri_or_name: str, alias: str | None = None,
     """
     import mlflow
 
-    from auvid.models.ensemble import load_dtcn
-    from auvid.models.store import INFO, WEIGHTS
+    from auvid.models.store import INFO, WEIGHTS, load_dtcn
 
     uri = model_uri(uri_or_name, alias, version)
     with tempfile.TemporaryDirectory(prefix="auvid-registered-") as tmp, _no_download_bar():

@@ -25,7 +25,7 @@ FAMILIES = ("fossen6dof", "maneuvering")
 FOSSEN_KEYS = ("diameter_m", "r_b_m", "added_mass", "quadratic_drag", "speed_coupled", "fins",
                "propeller")
 MANEUVERING_KEYS = ("beam_m", "draft_m", "maneuvering")
-MANEUVERING_DOFS = ("u", "v", "p", "r")
+MANEUVERING_DOFS = ("u", "v", "w", "p", "q", "r")  # a ship has u, v, (p,) r
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,239 @@
+"""The grey box: a physics backbone fitted by least squares plus learned residuals (``hybrid``).
+
+Per modelled DOF, the one-step model is::
+
+    nu_{k+1} = nu_k + h f_phys(nu_k, eta_k, delta_k, n_k) + g(x_k) clip(r_theta(window_k), +-b)
+
+* ``f_phys`` is the standard manoeuvring model of ``auvid.models.maneuvering`` (Abkowitz-style
+  polynomials in the prime system), fitted by least squares to the training tests: the vessel's
+  own ``maneuvering`` terms for a surface ship, ``train.hybrid.backbone`` for a vehicle described
+  by the Fossen 6-DOF family (the AUV), whose terms are a reduced generic model a user could write
+  without knowing the simulator, not the simulator's structure (that is the ``mechanistic`` row).
+* ``r_theta`` is one DTCN per DOF (the paper's architecture, conf/model's hyperparameters) that
+  learns what the backbone misses: first on the one-step residual of the increment, then trained
+  for simulation by multiple shooting through backbone and networks together (truncated
+  rollouts, as SUBNET, Beintema, Toth and Schoukens 2021), the truncation length swept over
+  ``horizons`` and chosen by free runs of the training tests' held-out early-stopping tails.
+* ``b`` bounds each residual at ``residual_bound`` x the largest residual of the fit samples, and
+  the gate ``g`` shrinks it to zero outside the training data: 1 while every input of the
+  window's last row lies in its training range, falling linearly to 0 at the envelope's edge
+  (``train.envelope_margin`` x the range beyond it). Far from the data the model is the backbone.
+
+``fit_hybrid`` trains it; ``HybridPredictor`` is its one-step predictor (the interface of
+``auvid.models.baselines``); ``TorchBackbone`` is the backbone on scaled windows in torch, the
+``RolloutPlan.backbone`` of the simulation training.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from auvid.data.schema import RUDDERS, STATE
+from auvid.models.features import Envelope, Scaler, target_of
+from auvid.models.maneuvering import (
+    LENGTH_POWER,
+    ManeuveringModel,
+    design,
+    prime_variables,
+    speed_squared,
+)
+from auvid.models.settings import HybridSettings
+
+NAME = "hybrid"
+
+
+# ---- the model ----------------------------------------------------------------------------------
+
+def gate(envelope: Envelope, last: np.ndarray) -> np.ndarray:
+    """(B,) weight of the residual at the window's last inputs ``last`` (B, F): 1 inside every
+    input's training range, falling linearly to 0 at the envelope's edge."""
+    lo, hi = np.asarray(envelope.lo_data, float), np.asarray(envelope.hi_data, float)
+    reach = np.maximum(np.asarray(envelope.high, float) - hi, 1e-12)  # margin x range
+    beyond = np.maximum(np.maximum(lo - last, last - hi), 0.0) / reach
+    return np.clip(1.0 - beyond.max(axis=1), 0.0, 1.0)
+
+
+@dataclass
+class HybridPredictor:
+    """Backbone + gated, bounded residual networks: ``predict(x, state, rudders)`` -> the next
+    body velocities of ``dofs`` (B, D)."""
+
+    backbone: ManeuveringModel
+    residual: object  # auvid.models.baselines.DTCNPredictor with target "next": the raw residual
+    envelope: Envelope
+    bound: np.ndarray  # (D,) largest residual allowed, physical units
+    dofs: list[str]
+    name: str = NAME
+
+    @property
+    def min_speed_mps(self) -> float:
+        return self.backbone.min_speed_mps  # the prime system divides by U
+
+    def predict(self, x, state, rudders) -> np.ndarray:
+        base = backbone_next(self.backbone, x, state, rudders, self.dofs)
+        res = np.clip(self.residual.predict(x, state, rudders), -self.bound, self.bound)
+        return base + gate(self.envelope, np.asarray(x)[:, -1])[:, None] * res
+
+
+class TorchBackbone:
+    """The backbone's increment of each model's DOF from scaled last rows (B, M, F), in the
+    residual's scaled target units (so that the networks' outputs add to it): the
+    ``RolloutPlan.backbone`` of the simulation training."""
+
+    def __init__(self, backbone: ManeuveringModel, model_dofs: list[str], inputs: list[str],
+                 scaler: Scaler, dofs: list[str]):
+        import torch
+
+        self.model, self.inputs = backbone, list(inputs)
+        self.x_mean = torch.tensor(np.asarray(scaler.x_mean, float), dtype=torch.float32)
+        self.x_std = torch.tensor(np.asarray(scaler.x_std, float), dtype=torch.float32)
+        y_std = np.asarray(scaler.y_std, float)
+        self.pick = torch.tensor([backbone.dofs.index(d) for d in model_dofs])
+        self.inv_y_std = torch.tensor([1.0 / y_std[dofs.index(d)] for d in model_dofs],
+                                      dtype=torch.float32)
+        self.coefficients = {d: torch.tensor(np.asarray(backbone.coefficients[d], float),
+                                             dtype=torch.float32) for d in backbone.dofs}
+        self.state_cols = [(STATE.index(c), i) for i, c in enumerate(self.inputs) if c in STATE]
+        self.col = {c: i for i, c in enumerate(self.inputs)}
+
+    def __call__(self, last):
+        import torch
+
+        B, M, F = last.shape
+        phys = (last * self.x_std + self.x_mean).reshape(B * M, F)
+        state = torch.zeros(B * M, 12, dtype=phys.dtype)
+        for s, i in self.state_cols:
+            state[:, s] = phys[:, i]
+        m = self.model
+        zero = torch.zeros(B * M, dtype=phys.dtype)
+        delta = phys[:, self.col[RUDDERS[0]]] if RUDDERS[0] in self.col else zero
+        ds = (phys[:, self.col[RUDDERS[1]]] if RUDDERS[1] in self.col else zero) \
+            if m.uses_ds else None
+        n = None
+        if m._uses_n:
+            n = phys[:, self.col["n"]] if "n" in self.col else \
+                torch.full((B * M,), float(m.n_nominal_rps), dtype=phys.dtype)
+        values = prime_variables(state, delta, n, m.length_m, m.gravity, m.min_speed_mps, ds)
+        U2 = speed_squared(state)
+        acc = torch.stack([U2 / m.length_m ** LENGTH_POWER[d]
+                           * (design(m._terms[d], values) @ self.coefficients[d])
+                           for d in m.dofs], dim=1).reshape(B, M, len(m.dofs))
+        own = acc.gather(2, self.pick.expand(B, M)[..., None])[..., 0]
+        return m.dt * own * self.inv_y_std
+
+
+# ---- training -----------------------------------------------------------------------------------
+
+def backbone_next(backbone: ManeuveringModel, x, state, rudders, dofs: list[str]) -> np.ndarray:
+    """The backbone's next body velocities (B, D) in the order of ``dofs``."""
+    nxt = backbone.predict(x, state, rudders)
+    return nxt[:, [backbone.dofs.index(d) for d in dofs]]
+
+
+def residual_targets(windows, backbone: ManeuveringModel, target: str,
+                     dofs: list[str]) -> np.ndarray:
+    """(N, D) what the backbone misses of the one-step increment target of ``windows``."""
+    inc = target_of(windows, "increment") if target == "increment" else \
+        windows.nu_next - windows.nu_now
+    step = backbone_next(backbone, windows.x, windows.state, windows.rudders, dofs) - windows.nu_now
+    return inc - step
+
+
+def residual_data(data, backbone: ManeuveringModel):
+    """``data`` (``TrainingData``) with the residual as the target: increments minus the
+    backbone's, scaled on the fit samples; inputs, windows and envelope unchanged."""
+    y_fit = residual_targets(data.fit_windows, backbone, data.target, data.dofs)
+    y_es = residual_targets(data.es_windows, backbone, data.target, data.dofs)
+    if len(y_es) != len(data.x_es):
+        raise ValueError("residual_data: the early-stopping windows are subsampled "
+                         "(prepare(es_stride=1) for the hybrid)")
+    base = Scaler.fit(data.fit_windows.x[:1], y_fit)
+    scaler = Scaler(data.scaler.x_mean, data.scaler.x_std, base.y_mean, base.y_std)
+    scale = lambda y: ((y - scaler.y_mean) / scaler.y_std).astype(np.float32)  # noqa: E731
+    return dataclasses.replace(data, target="increment", y_fit=scale(y_fit), y_es=scale(y_es),
+                               scaler=scaler, _segments={}), np.abs(y_fit).max(axis=0)
+
+
+@dataclass
+class HybridFit:
+    """One seed's hybrid: the predictor, the residual networks' ``FitResult`` per DOF, the
+    truncation length kept and the tails' free-running error of each one tried."""
+
+    predictor: HybridPredictor
+    results: list
+    data: object  # the residual's TrainingData (its scaler is the manifest's ``hybrid`` dataset)
+    horizon: int
+    tail_scores: dict[int, float] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: HybridSettings,
+               seed: int, on_epoch=None) -> HybridFit:
+    """Train one seed's residual networks on ``data`` (the plain ``TrainingData``) around the
+    fitted ``backbone``; ``model``: conf/model's ``ModelSettings`` (architecture and untuned
+    hyperparameters); ``fit_settings``: the train stage's ``FitSettings`` (threads, batch size,
+    data-order seed, patience)."""
+    from auvid.models.baselines import DTCNPredictor
+    from auvid.models.settings import SimulationTraining
+    from auvid.models.training import ModelSpec, fit_one_step, fit_simulation
+
+    t0 = time.perf_counter()
+    res, largest = residual_data(data, backbone)
+    none = SimulationTraining("none", 1, 1, 1, 1, 1, 1.0, 1)
+    fs = dataclasses.replace(fit_settings, epochs=int(settings.epochs), simulation=none,
+                             seed=int(seed))
+    specs = [ModelSpec(d, model.default_hparams(), int(seed)) for d in res.dofs]
+    stack = fit_one_step(specs, res, model, fs, on_epoch)
+    tb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler, res.dofs)
+    one_step = [stack.net.member_state(i) for i in range(len(specs))]
+    tried: dict[int, tuple[float, list, list]] = {}
+    for h in sorted(set(int(h) for h in settings.horizons)):
+        for i, s in enumerate(one_step):
+            stack.net.load_member_state(i, s)
+        if h > 0:
+            sim = SimulationTraining("ensemble", int(settings.simulation_epochs), h,
+                                     max(1, min(5, h)), max(int(settings.stride), h // 2),
+                                     int(settings.batch_size), float(settings.lr_factor),
+                                     int(settings.simulation_epochs))
+            fit_simulation(stack, res, sim, fs, on_epoch, backbone=tb)
+        record = [dataclasses.replace(r) for r in stack.results]
+        tried[h] = (tail_error(stack.net, res, tb),
+                    [stack.net.member_state(i) for i in range(len(specs))], record)
+    horizon = min(tried, key=lambda h: (tried[h][0], h))
+    _, states, record = tried[horizon]
+    for i, s in enumerate(states):
+        stack.net.load_member_state(i, s)
+    stack.results = record
+    results = stack.finish()
+    residual = DTCNPredictor(NAME, [r.model for r in results], res.dofs, res.scaler, "next")
+    predictor = HybridPredictor(backbone, residual, data.envelope,
+                                settings.residual_bound * largest, list(res.dofs))
+    return HybridFit(predictor, results, res, horizon, {h: v[0] for h, v in tried.items()},
+                     time.perf_counter() - t0)
+
+
+def tail_error(net, res, backbone: TorchBackbone) -> float:
+    """Mean squared free-running error (scaled inputs, every modelled DOF) of backbone + networks
+    over the training tests' early-stopping tails, each simulated whole from its first window."""
+    import torch
+
+    from auvid.models.rollout import RolloutPlan
+
+    segs, lengths = res.es_tails()
+    plan = RolloutPlan.build("ensemble", list(res.dofs), res.inputs, res.dofs, res.scaler,
+                             res.target, res.dt, None, backbone)
+    H = int(lengths.max())
+    seg = torch.as_tensor(np.nan_to_num(segs, nan=0.0))
+    with torch.no_grad():
+        pred = plan.run(net.eval(), seg, res.window, H)  # (T, D, H)
+        err = (pred - plan.targets(seg, res.window, H)) ** 2
+    valid = torch.as_tensor(np.arange(H)[None, :] < lengths[:, None])[:, None, :]
+    err = torch.where(valid & torch.isfinite(err), err, torch.zeros_like(err))
+    bad = ~torch.isfinite(pred) & valid
+    if bool(bad.any()):
+        return float("inf")
+    return float(err.sum() / (valid.sum() * err.shape[1]))

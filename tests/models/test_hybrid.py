@@ -1,0 +1,181 @@
+"""The grey box (issue 30): a least-squares manoeuvring backbone plus DTCN residuals trained for
+simulation. The torch backbone of the rollouts equals the numpy one; the residual is gated to zero
+outside the training data and bounded; the fitted hybrid sails the held-out manoeuvres free; the
+backbone's six-DOF terms and the term filter for fewer DOFs."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+import torch
+from synthetic import tiny_settings
+
+from auvid.data.schema import STATE, write_dataset
+from auvid.evaluation import freerun
+from auvid.models.ensemble import EnsemblePlant
+from auvid.models.features import Envelope
+from auvid.models.hybrid import (
+    HybridPredictor,
+    TorchBackbone,
+    backbone_next,
+    fit_hybrid,
+    gate,
+    residual_data,
+)
+from auvid.models.maneuvering import ManeuveringError, fit_maneuvering, usable_terms
+from auvid.models.training import FitSettings, prepare
+
+LENGTH, GRAVITY = 1.33, 9.81
+
+
+@pytest.fixture(scope="module")
+def settings(repo_root):
+    cwd = os.getcwd()
+    os.chdir(repo_root)
+    try:
+        return tiny_settings(["train.hybrid.epochs=2", "train.hybrid.horizons=[0,8]",
+                              "train.hybrid.simulation_epochs=1"])
+    finally:
+        os.chdir(cwd)
+
+
+@pytest.fixture(scope="module")
+def data(tiny_tables, tmp_path_factory, settings):
+    manifest, tables = tiny_tables
+    folder = tmp_path_factory.mktemp("hybrid") / "denoised"
+    write_dataset(folder, manifest, tables)
+    model, train = settings
+    return prepare(folder, model, train)
+
+
+@pytest.fixture(scope="module")
+def backbone(data, settings):
+    _, train = settings
+    return fit_maneuvering(list(data.tables.values()), data.dofs, train.hybrid.backbone, LENGTH,
+                           GRAVITY, data.dt, data.inputs)
+
+
+@pytest.fixture(scope="module")
+def fitted(data, backbone, settings):
+    model, train = settings
+    return fit_hybrid(data, backbone, model, FitSettings.from_train(train, 0), train.hybrid, 0)
+
+
+def test_the_backbone_models_all_six_dofs_with_its_own_terms(backbone, data):
+    assert backbone.dofs == ["u", "v", "w", "p", "q", "r"]
+    assert "ds" in backbone.terms["q"] and backbone.uses_ds
+    w = data.es_windows
+    nxt = backbone_next(backbone, w.x, w.state, w.rudders, data.dofs)
+    err = np.sqrt(np.mean((nxt - w.nu_next) ** 2, axis=0))
+    hold = np.sqrt(np.mean((w.nu_now - w.nu_next) ** 2, axis=0))
+    assert np.all(err < hold), (err, hold)  # one step ahead, better than holding the state
+
+
+def test_the_torch_backbone_equals_the_numpy_one(backbone, data):
+    res, _ = residual_data(data, backbone)
+    tb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler, res.dofs)
+    w = data.es_windows
+    x = torch.as_tensor(res.scaler.x(w.x[:50, -1:]))[:, 0]  # (B, F) last rows, scaled
+    got = tb(x[:, None].expand(-1, len(res.dofs), -1)).numpy()  # (B, M): model m's own DOF
+    step = backbone_next(backbone, w.x[:50], w.state[:50], w.rudders[:50], res.dofs) - w.nu_now[:50]
+    np.testing.assert_allclose(got * res.scaler.y_std, step, rtol=2e-3, atol=1e-6)
+
+
+def test_the_residual_is_the_target_minus_the_backbone(backbone, data):
+    res, largest = residual_data(data, backbone)
+    y = res.y_fit * res.scaler.y_std + res.scaler.y_mean
+    w = data.fit_windows
+    step = backbone_next(backbone, w.x, w.state, w.rudders, data.dofs) - w.nu_now
+    np.testing.assert_allclose(y + step, w.increment if w.increment is not None
+                               else w.nu_next - w.nu_now, atol=1e-6)
+    np.testing.assert_allclose(largest, np.abs(y).max(axis=0), rtol=1e-5)
+    assert res.inputs == data.inputs and np.array_equal(res.x_fit, data.x_fit)
+
+
+def test_the_gate_shrinks_the_residual_to_zero_beyond_the_training_data():
+    env = Envelope.fit(np.array([[[0.0, -1.0]], [[1.0, 1.0]]]), ["a", "b"], 0.5)
+    last = np.array([[0.5, 0.0],     # inside: 1
+                     [1.25, 0.0],    # half-way to the envelope's edge (1.5): 0.5
+                     [1.5, 0.0],     # at the edge: 0
+                     [0.5, -3.0]])   # beyond it on the other input: 0
+    np.testing.assert_allclose(gate(env, last), [1.0, 0.5, 0.0, 0.0])
+
+
+class _Const:
+    """A residual that always says ``value``."""
+
+    def __init__(self, value):
+        self.value = np.asarray(value, float)
+
+    def predict(self, x, state, rudders):
+        return np.broadcast_to(self.value, (len(x), len(self.value))).copy()
+
+
+def test_the_prediction_is_backbone_plus_the_bounded_gated_residual(backbone, data):
+    D = len(data.dofs)
+    bound = np.full(D, 1e-3)
+    w = data.es_windows
+    far = w.x[:4].copy()
+    far[:, -1, data.inputs.index("u")] = data.envelope.high[data.inputs.index("u")]  # edge
+    base = backbone_next(backbone, w.x[:4], w.state[:4], w.rudders[:4], data.dofs)
+    hy = HybridPredictor(backbone, _Const(np.full(D, 5.0)), data.envelope, bound, data.dofs)
+    np.testing.assert_allclose(hy.predict(w.x[:4], w.state[:4], w.rudders[:4]), base + bound)
+    base_far = backbone_next(backbone, far, w.state[:4], w.rudders[:4], data.dofs)
+    np.testing.assert_allclose(hy.predict(far, w.state[:4], w.rudders[:4]), base_far)
+
+
+def test_the_hybrid_chooses_a_truncation_and_sails_the_validation_tests(fitted, data,
+                                                                         tiny_tables):
+    assert set(fitted.tail_scores) == {0, 8}
+    assert fitted.horizon == min(fitted.tail_scores, key=lambda h: (fitted.tail_scores[h], h))
+    assert all(np.isfinite(v) for v in fitted.tail_scores.values())
+    assert [r.dof for r in fitted.results] == data.dofs
+    manifest, tables = tiny_tables
+    names = manifest.names("validation")
+    plant = EnsemblePlant(fitted.predictor, data.inputs, data.window, data.dt, data.envelope,
+                          data.dofs, "hybrid", saturate_rudders=False)
+    arrays = [freerun.test_arrays(tables[n]) for n in names]
+    run = freerun.free_run(plant, [a[0] for a in arrays], [a[1] for a in arrays])
+    assert run.stop_reason == [""] * len(names), run.stop_reason
+    for (states, _), sim in zip(arrays, run.trajectories, strict=True):
+        turning = np.std(states[:, STATE.index("r")]) > np.std(states[:, STATE.index("q")])
+        for d in ("r", "v") if turning else ("q", "w"):  # the manoeuvre's own plane
+            j = STATE.index(d)
+            y, y_hat = states[data.window:, j], sim[data.window:, j]
+            hold = np.sqrt(np.mean((y - y[0]) ** 2))
+            assert np.sqrt(np.mean((y - y_hat) ** 2)) < hold, d
+
+
+def test_backbone_terms_of_absent_dofs_are_left_out_and_named(settings):
+    _, train = settings
+    kept, dropped = usable_terms(train.hybrid.backbone.terms, ["u", "v", "r"])
+    assert set(kept) == {"u", "v", "r"}
+    assert "u: w*w" in dropped and "v: p" in dropped and "v: gl*phi" in dropped
+    assert all("ds" not in t and "w" not in t.split("*") for t in kept["u"])
+    bad = dataclasses.replace(train.hybrid.backbone, terms={"u": ["w*w"], "v": ["v"], "r": ["r"]})
+    with pytest.raises(ManeuveringError, match=r"term 'w\*w' needs heave"):
+        fit_maneuvering([], ["u", "v", "r"], bad, LENGTH, GRAVITY, 0.04)
+
+
+def test_the_plant_sails_logged_rudders_unless_told_to_saturate(fitted, data):
+    w = data.es_windows
+    beyond = np.array([data.envelope.hi_data[data.inputs.index("delta1")] + 0.1, 0.0])
+    for saturate, given in ((True, beyond[0] - 0.1), (False, beyond[0])):
+        seen = []
+
+        class Spy:
+            dofs = data.dofs
+
+            def predict(self, x, state, rudders, _seen=seen):
+                _seen.append(rudders[0, 0])
+                return state[:, [STATE.index(d) for d in data.dofs]]
+
+        plant = EnsemblePlant(Spy(), data.inputs, data.window, data.dt, data.envelope,
+                              data.dofs, "spy", saturate_rudders=saturate)
+        plant.reset(w.state[0], w.rudders[0])
+        plant.step(beyond)
+        assert seen[-1] == pytest.approx(given)
+        assert np.degrees(plant.rudder_excess[0, 0]) == pytest.approx(np.degrees(0.1))
