@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.auvid-installed
 PYTEST_ARGS ?= -n 2 -m "not slow"
 
-.PHONY: setup study smoke test lint bench clean-venv
+.PHONY: setup study smoke test lint bench bench-compare clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -29,10 +29,18 @@ test: setup
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(PY) -m pytest $(PYTEST_ARGS)
 
 lint: setup
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks experiments
 
+# The asv suite (asv.conf.json, benchmarks/asv_bench): `bench` on the working tree in .venv,
+# `bench-compare` builds BASE and HEAD into .asv/env and lists what changed (benchmarks/README.md).
+BASE ?= HEAD~1
 bench: setup
-	for b in benchmarks/*.py; do PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(PY) $$b || exit 1; done
+	test -f ~/.asv-machine.json || $(VENV)/bin/asv machine --yes >/dev/null
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/asv run --python=same --show-stderr
+
+bench-compare: setup
+	test -f ~/.asv-machine.json || $(VENV)/bin/asv machine --yes >/dev/null
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/asv continuous --show-stderr $(BASE) HEAD
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,52 +1,38 @@
 """Training throughput (stacked DTCNs through Lightning vs a plain loop), the sgemm bound, ensemble
-step latency, and the input/window/target experiments of the DTCN samples.
+step latency and the stack layouts of the train and tune stages.
 
     python benchmarks/train.py speed [--threads 2] [--windows-n 4096] [--epochs 2] [--batch 128]
-                                     [--before PATH]
-    python benchmarks/train.py inputs  --study DIR [--dofs w q] [--epochs 6]
-    python benchmarks/train.py window  --study DIR [--windows 5 10 20]
-    python benchmarks/train.py target  --study DIR
+    python benchmarks/train.py latency [--steps 1000] [--models DIR]
     python benchmarks/train.py stacks  --study DIR [--epochs 2] [--trials 48]
-    python benchmarks/train.py latency --before PATH [--repeat 3] [--steps 1000] [--models DIR]
-    python benchmarks/train.py fit     --before PATH [--repeat 3] [--windows-n 4096] [--epochs 2]
 
 ``speed`` (synthetic data, Table 2 size, window 10, the paper's Table 5 sizes for the six DOFs):
 model-windows per second of the six DTCNs trained as one stacked network through the Lightning
 Trainer, of one DTCN in a plain PyTorch loop (the reference) and of the six one after another;
 the FLOPs of one window (forward + backward, counted) against the machine's sgemm rate measured in
 the same run (the bound); one six-model ensemble step and a 200 s free run at 25 Hz, through the
-NumPy engine and through the torch module (``DTCNPredictor(engine=False)``). ``--before
-PATH`` also runs PATH's own ``benchmarks/train.py speed`` (a git worktree of an older commit, e.g.
-``git worktree add ../auvid-before c62016a``) with the same arguments, so both appear in one run.
+NumPy engine and through the torch module (``DTCNPredictor(engine=False)``).
 
-``latency``: only the ensemble step (one row and six), and the free run, of PATH's library and of
-this tree's alternated ``--repeat`` times (each in its own process: this benchmark's code with
-PATH's ``src`` or this tree's), then the median of each, the ratio after / before and the median
-of each round's ratio: on a machine whose speed drifts, alternating is what makes the two
-comparable. ``--models DIR`` times that folder's DBO-DTCN ensemble (e.g. the study's own tuned
-sizes) instead of random networks of the Table 5 sizes.
+``latency``: only the ensemble step (one row and six) and the free run; ``--models DIR`` times
+that folder's DBO-DTCN ensemble (e.g. the study's own tuned sizes) instead of random networks of
+the Table 5 sizes.
 
-``fit``: only the six stacked DTCNs through Lightning (as in ``speed``), PATH's library and this
-tree's alternated ``--repeat`` times in the same way, with the median of each round's ratio.
+``stacks`` (the study's training data: DIR holds conf/, data/denoised and models/): the wall time
+of training a seed's two ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of
+``models/dbo-dtcn/s<seed>``) as one stack of 12 against one stack per ensemble, as the train stage
+does now (a stack pads every GRU to its largest hidden size); and of ``--trials`` tuning trials
+with hyperparameters drawn from ``tune.space`` (seeded), stacked ``tune.stack`` at a time in draw
+order against in order of GRU size, as the tune stage does now. Same data and epochs in each pair.
 
-``stacks`` (the study's training data, DIR as below): the wall time of training a seed's two
-ensembles (untuned DTCN and DBO-DTCN, the tuned sizes of ``models/dbo-dtcn/s<seed>``) as one
-stack of 12 against one stack per ensemble, as the train stage does now (a stack pads every GRU to
-its largest hidden size); and of ``--trials`` tuning trials with hyperparameters drawn from
-``tune.space`` (seeded), stacked ``tune.stack`` at a time in draw order against in order of GRU
-size, as the tune stage does now. Same data and epochs in each pair.
-
-The experiments train the six DTCNs per variant on the study's training tests (DIR holds conf/
-and data/denoised) and print the early-stopping RMSE. Timings on a shared machine are noisy: the
-ratio of two numbers measured in the same run is what to read.
+Comparing two commits is the asv suite's job (``benchmarks/asv_bench``: ``asv continuous BASE
+HEAD``, see benchmarks/README.md); the DTCN input, window and target experiments are
+``experiments/dtcn_samples.py``. Timings on a shared machine are noisy: the ratio of two numbers
+measured in the same run is what to read.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -60,20 +46,6 @@ def table5_configs() -> list:
     from auvid.models.dtcn import DTCNConfig
 
     return [DTCNConfig(n_inputs=10, window=10, neurons=h, keys=k) for h, k in SIZES]
-
-
-def alternated(before: str, code: str, repeat: int, flip: bool):
-    """Run ``code`` in a fresh interpreter on each tree's library, ``repeat`` rounds (the
-    benchmark's own code from this tree); yield (round, label, tree, stdout). ``flip``: reverse
-    the order every other round."""
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    trees = [("before", os.path.abspath(before)), ("after", here)]
-    for r in range(repeat):
-        for label, tree in (reversed(trees) if flip and r % 2 else trees):
-            env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
-            out = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(here, "benchmarks"),
-                                 env=env, capture_output=True, text=True, check=True).stdout
-            yield r, label, tree, out
 
 
 def sgemm_gflops(seconds: float = 2.0) -> float:
@@ -182,20 +154,6 @@ def conv_ceiling(threads: int, batch: int, repeat: int = 20) -> float:
         step()
         times.append(time.perf_counter() - start)
     return 6 * batch / float(np.median(times))
-
-
-def fit_ab(before: str, threads: int, n: int, epochs: int, batch: int, repeat: int) -> None:
-    code = f"import train; print(train.stacked_rate({threads}, {n}, {epochs}, {batch}))"
-    got = {"before": [], "after": []}
-    for r, label, tree, out in alternated(before, code, repeat, flip=True):
-        got[label].append(float(out.split()[-1]))
-        print(f"round {r + 1} {label:6s} ({tree}): {got[label][-1]:.0f} model-windows/s",
-              flush=True)
-    b, a = (np.array(got[label]) for label in ("before", "after"))
-    print(f"six stacked DTCNs through Lightning ({threads} threads, window 10, batch {batch}, {n} "
-          f"windows x {epochs} epochs), model-windows/s: median before {np.median(b):.0f}, after "
-          f"{np.median(a):.0f} (after / before {np.median(a) / np.median(b):.2f}; median of the "
-          f"rounds' ratios {np.median(a / b):.2f})")
 
 
 def throughput(threads: int, n: int, epochs: int, batch: int) -> None:
@@ -322,66 +280,6 @@ def latency(threads: int, sim_seconds: float, steps: int, models_dir: str | None
     print(f"final states of the two free runs: max |difference| {np.abs(a - b).max():.2e}")
 
 
-def latency_ab(before: str, threads: int, sim_seconds: float, steps: int, repeat: int,
-               models_dir: str | None = None) -> None:
-    import re
-
-    pattern = {"step ms": r"\[numpy engine\] ensemble step .*?: ([0-9.]+) ms",
-               "6-row step ms": r"\[numpy engine\] ensemble step .*?batch of 6 rows: ([0-9.]+) ms",
-               "free run s": r"\[numpy engine\] free-running simulation .*?: ([0-9.]+) s"}
-    labels = ("before", "after")
-    got = {(label, key): [] for label in labels for key in pattern}
-    models = None if models_dir is None else os.path.abspath(models_dir)
-    code = f"import train; train.latency({threads}, {sim_seconds}, {steps}, {models!r})"
-    for r, label, tree, out in alternated(before, code, repeat, flip=False):
-        values = {key: float(re.search(rx, out).group(1)) for key, rx in pattern.items()}
-        for key, v in values.items():
-            got[(label, key)].append(v)
-        print(f"round {r + 1} {label:6s} ({tree}): " +
-              ", ".join(f"{key} {v:.3g}" for key, v in values.items()), flush=True)
-    for key in pattern:
-        b, a = (float(np.median(got[(label, key)])) for label in labels)
-        rounds = np.array(got[("after", key)]) / np.array(got[("before", key)])
-        print(f"{key}: median before {b:.3g}, after {a:.3g} (after / before = {a / b:.2f}; "
-              f"median of the rounds' ratios {np.median(rounds):.2f})")
-
-
-def experiment(kind: str, study: str, dofs: list[str], epochs: int, windows: list[int]) -> None:
-    import torch
-
-    from auvid.config import compose
-    from auvid.models.settings import ModelSettings, TrainSettings
-    from auvid.models.training import FitSettings, ModelSpec, fit, prepare
-    from auvid.settings import from_section
-
-    os.chdir(study)
-    if kind == "inputs":
-        variants = {
-            "6 nu + 2 rudders (8)": ["u", "v", "w", "p", "q", "r", "delta1", "delta2"],
-            "6 nu + theta + 2 rudders (9)": ["u", "v", "w", "p", "q", "r", "theta", "delta1",
-                                             "delta2"],
-            "6 nu + phi, theta + 2 rudders (10)": INPUTS,
-        }
-        overrides = {k: [f"model.inputs=[{','.join(v)}]"] for k, v in variants.items()}
-    elif kind == "window":
-        overrides = {f"window {w}": [f"model.window={w}"] for w in windows}
-    else:
-        overrides = {"target increment": ["model.target=increment"],
-                     "target next": ["model.target=next"]}
-    print(f"{kind} experiment: early-stopping RMSE (physical units), {epochs} epochs, seed 0")
-    for label, ov in overrides.items():
-        cfg = compose([*ov, f"train.epochs={epochs}"])
-        model = from_section(ModelSettings, cfg.model, "model")
-        train = from_section(TrainSettings, cfg.train, "train")
-        torch.set_num_threads(train.num_threads)
-        data = prepare(cfg.paths.denoised, model, train)
-        start = time.perf_counter()
-        res = fit([ModelSpec(d, model.default_hparams(), 0) for d in dofs], data, model,
-                  FitSettings.from_train(train, 0))
-        print(f"  {label:36s} " + "  ".join(f"{r.dof}: {r.val_rmse:.3e}" for r in res)
-              + f" ({time.perf_counter() - start:.0f} s)", flush=True)
-
-
 def stacks(study: str, epochs: int, trials: int, seed: int = 1) -> None:
     import json
     from pathlib import Path
@@ -436,51 +334,25 @@ def stacks(study: str, epochs: int, trials: int, seed: int = 1) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", default="speed", choices=["speed", "inputs", "window",
-                                                                  "target", "stacks", "latency",
-                                                                  "fit"])
+    ap.add_argument("what", nargs="?", default="speed", choices=["speed", "latency", "stacks"])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--windows-n", type=int, default=4096)
     ap.add_argument("--epochs", type=int, default=2)
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--sim-seconds", type=float, default=200.0)
     ap.add_argument("--steps", type=int, default=200)
-    ap.add_argument("--before", default=None)
     ap.add_argument("--study", default=".")
-    ap.add_argument("--dofs", nargs="+", default=["w", "q"])
-    ap.add_argument("--windows", nargs="+", type=int, default=[5, 10, 20])
     ap.add_argument("--trials", type=int, default=48)
-    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--models", default=None,
                     help="latency: a trained models folder whose DBO-DTCN ensemble is timed")
     args = ap.parse_args()
     if args.what == "latency":
-        if not args.before:
-            ap.error("latency needs --before PATH (a git worktree of the commit to compare with)")
-        latency_ab(args.before, args.threads, args.sim_seconds, args.steps, args.repeat, args.models)
-        return
-    if args.what == "fit":
-        if not args.before:
-            ap.error("fit needs --before PATH (a git worktree of the commit to compare with)")
-        fit_ab(args.before, args.threads, args.windows_n, args.epochs, args.batch, args.repeat)
-        return
-    if args.what == "stacks":
+        latency(args.threads, args.sim_seconds, args.steps, args.models)
+    elif args.what == "stacks":
         stacks(args.study, args.epochs, args.trials)
-        return
-    if args.what != "speed":
-        experiment(args.what, args.study, args.dofs, args.epochs, args.windows)
-        return
-    if args.before:
-        print(f"== before: {args.before}", flush=True)
-        cmd = [sys.executable, os.path.join(args.before, "benchmarks", "train.py"), "speed",
-               "--threads", str(args.threads), "--windows-n", str(args.windows_n), "--epochs",
-               str(args.epochs), "--batch", str(args.batch), "--sim-seconds",
-               str(args.sim_seconds), "--steps", str(args.steps)]
-        env = dict(os.environ, PYTHONPATH=os.path.join(args.before, "src"))
-        subprocess.run(cmd, env=env, check=False)
-        print("== after: this tree", flush=True)
-    throughput(args.threads, args.windows_n, args.epochs, args.batch)
-    latency(args.threads, args.sim_seconds, args.steps)
+    else:
+        throughput(args.threads, args.windows_n, args.epochs, args.batch)
+        latency(args.threads, args.sim_seconds, args.steps)
 
 
 if __name__ == "__main__":

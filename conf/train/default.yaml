@@ -36,7 +36,7 @@ simulation:
   lr_factor: 0.3          # learning rate = tuned/default lr x this
   patience: 4
 # Methods also trained on the training tests plus their port/starboard mirror images (a physics
-# prior, inexact on this vehicle: `benchmarks/mirror.py`), as their own rows `<method>+mirror`,
+# prior, inexact on this vehicle: `experiments/mirror.py`), as their own rows `<method>+mirror`,
 # never mixed into the paper's methods.
 mirror: [dtcn]
 baselines: [persistence, arx, svr, rf, mechanistic]

@@ -9,7 +9,7 @@
 * ``autopilot``: the configured gains with fin limits and actuator signs resolved on the physics
   plant.
 
-The stage and the benchmarks (``benchmarks/follow.py``, ``benchmarks/step_response.py``) build
+The stage and the benchmarks (``benchmarks/follow.py``, ``experiments/step_response.py``) build
 their plants here.
 """
 

@@ -24,7 +24,7 @@ run draws its random numbers in the order ``DBO.m`` calls ``rand``/``randn``/``r
   then lowered to Ub* = X*(1+R); for a negative coordinate Lb* > Ub* and every brood ball lands on
   X*(1+R).  ``reference_bounds=False`` clamps to the ordered interval [min, max] instead (this
   project's earlier default; 10-40 orders of magnitude worse on F1-F4 at the paper's setting,
-  ``benchmarks/dbo_reference.py``).
+  ``experiments/dbo_reference.py``).
 * Eq. 17 at theta = 90 or 180 deg uses tan(theta) as computed (about 1.6e16 and -1.2e-16): in
   ``DBO.m`` the line that keeps the beetle in place is overwritten by the tangent update.
 

@@ -1,7 +1,7 @@
 """How well do the records themselves match the truth? The ceiling of any model learnt from them.
 
-    python benchmarks/record_ceiling.py [--study DIR] [--split validation] [--increments]
-                                        [-- overrides]
+    python experiments/record_ceiling.py [--study DIR] [--split validation] [--increments]
+                                         [-- overrides]
 
 In the study folder DIR (after ``make study``: data/raw, data/denoised, data/truth) it scores the
 measured record (``raw``) and the denoised one against the clean simulated truth, per test and DOF,

@@ -7,7 +7,7 @@ of the brood balls; ``tests/tuning/test_dbo_reference.py``), and the ordered-cli
 (``reference_bounds=False``). Mann-Whitney U (two-sided, scipy) per function; the time per run
 is printed as a ratio against the default core measured in the same run.
 
-    python benchmarks/dbo_reference.py [--seeds 20] [--functions F1,F2,...]
+    python experiments/dbo_reference.py [--seeds 20] [--functions F1,F2,...]
 """
 
 from __future__ import annotations

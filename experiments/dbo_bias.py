@@ -9,7 +9,7 @@ ordered clipping), Optuna's TPE, CMA-ES and random search, all otherwise with th
 the same seeds. Prints the median [q25, q75] of the best value after 400 trials and
 each sampler's wall time per trial, with its ratio to random search's in the same run.
 
-    python benchmarks/dbo_bias.py [--seeds 5] [--trials 400]
+    python experiments/dbo_bias.py [--seeds 5] [--trials 400]
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """How exact is the port/starboard mirror prior on this vehicle? Mirror images vs simulated mirrors.
 
-    python benchmarks/mirror.py [-- overrides]
+    python experiments/mirror.py [-- overrides]
 
 For every horizontal-plane training test of the composed config (zigzags and turns) it simulates
 the same test with the rudder mirrored (the first rudder's sign flipped) from the same trimmed

@@ -1,6 +1,6 @@
 """Constant-fin step responses of the identified ensemble against the physics plant.
 
-    .venv/bin/python benchmarks/step_response.py [--params params.yaml] [--method dbo-dtcn]
+    .venv/bin/python experiments/step_response.py [--params params.yaml] [--method dbo-dtcn]
         [--fin delta2] [--deg -20 -10 10 20] [--seconds 2 5 10 20]
 
 Run from a study folder after `dvc repro` (it reads `paths.models`). From the trimmed straight run

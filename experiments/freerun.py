@@ -1,8 +1,8 @@
 """Free-running accuracy of DTCN training variants, over seeds: which training simulates best.
 
-    python benchmarks/freerun.py [--study DIR] [--seeds 0 1 2] [--variants one-step dof ensemble]
-                                 [--simulate-dofs DOF ...] [--split validation|train]
-                                 [--tests NAME ...] [--bagged]
+    python experiments/freerun.py [--study DIR] [--seeds 0 1 2] [--variants one-step dof ensemble]
+                                  [--simulate-dofs DOF ...] [--split validation|train]
+                                  [--tests NAME ...] [--bagged]
 
 In the study folder DIR (conf/ and data/denoised, data/truth; default: the current folder) it
 trains the six DTCNs per seed with the profile's settings and the untuned hyperparameters (one

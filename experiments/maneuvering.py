@@ -1,6 +1,6 @@
 """Fit the surface ship's manoeuvring model to an imported dataset; score it one step and free running.
 
-    python benchmarks/maneuvering.py --data data/imported --vehicle conf/vehicle/kvlcc2.yaml
+    python experiments/maneuvering.py --data data/imported --vehicle conf/vehicle/kvlcc2.yaml
         [--dofs u,v,r] [--save maneuvering.json]
 
 For MARIN's KVLCC2 tests: `auvid import importer=kvlcc2_marin` first (conf/importer/kvlcc2_marin.yaml

@@ -1,8 +1,8 @@
 """Does a tuning objective see model quality? Rank correlation with free-running validation accuracy.
 
-    python benchmarks/objective_rank.py [--study DIR] [--configs 24] [--seed 0] [--full]
-                                        [--full-val] [--caps 100 400] [--trial-batch 16]
-                                        [-- overrides]
+    python experiments/objective_rank.py [--study DIR] [--configs 24] [--seed 0] [--full]
+                                         [--full-val] [--caps 100 400] [--trial-batch 16]
+                                         [-- overrides]
 
 In the study folder DIR (conf/, data/denoised, data/truth) it draws ``--configs`` random
 hyperparameter sets per DOF from ``tune.space`` (what a random-sampler study's trials are), trains
