@@ -114,6 +114,17 @@ class _Const:
         return np.broadcast_to(self.value, (len(x), len(self.value))).copy()
 
 
+def test_a_dof_left_to_the_backbone_gets_no_residual(backbone, data):
+    D = len(data.dofs)
+    w = data.es_windows
+    active = np.array([d != "u" for d in data.dofs])
+    hy = HybridPredictor(backbone, _Const(np.full(D, 1e-4)), data.envelope, np.ones(D),
+                         data.dofs, active)
+    base = backbone_next(backbone, w.x[:3], w.state[:3], w.rudders[:3], data.dofs)
+    np.testing.assert_allclose(hy.predict(w.x[:3], w.state[:3], w.rudders[:3]),
+                               base + 1e-4 * active)
+
+
 def test_the_prediction_is_backbone_plus_the_bounded_gated_residual(backbone, data):
     D = len(data.dofs)
     bound = np.full(D, 1e-3)
@@ -133,6 +144,8 @@ def test_the_hybrid_chooses_a_truncation_and_sails_the_validation_tests(fitted, 
     assert fitted.horizon == min(fitted.tail_scores, key=lambda h: (fitted.tail_scores[h], h))
     assert all(np.isfinite(v) for v in fitted.tail_scores.values())
     assert [r.dof for r in fitted.results] == data.dofs
+    assert set(fitted.dropped) <= set(data.dofs)  # residuals that did not help the tails: off
+    assert [not a for a in fitted.predictor.active] == [d in fitted.dropped for d in data.dofs]
     manifest, tables = tiny_tables
     names = manifest.names("validation")
     plant = EnsemblePlant(fitted.predictor, data.inputs, data.window, data.dt, data.envelope,

@@ -15,7 +15,7 @@ from synthetic import one_torch_thread, tiny_cfg  # noqa: F401 (autouse fixture)
 
 DOFS = ["u", "v", "w", "p", "q", "r"]
 # a wide envelope (data range +- 5 ranges): 1-epoch DTCNs then finish some free runs
-FAST = ["train.seeds=[0,1]", "train.epochs=1", "train.envelope_margin=5", "train.mirror=[dtcn]",
+FAST = ["train.seeds=[0,1]", "train.peers=[]", "train.epochs=1", "train.envelope_margin=5", "train.mirror=[dtcn]",
         "train.baselines=[persistence,arx,mechanistic]", "evaluate.figures=false",
         "evaluate.methods=[dbo-dtcn,dtcn,dtcn+mirror,persistence,arx,mechanistic]"]
 DTCNS = ["dtcn", "dtcn+mirror"]

@@ -94,9 +94,10 @@ def load_predictor(models_dir: Path, method: str, seed: int | None = None):
         info = meta["methods"][method]
         residual = baselines.DTCNPredictor(method, [load_dtcn(folder / d)[0] for d in dofs], dofs,
                                            scaler, "next")
+        off = set(info.get("backbone_only", {}).get(str(seed), []))
         return HybridPredictor(load_maneuvering(models_dir / info["backbone"]), residual,
                                scaling_of(meta, method)[1], np.asarray(info["residual_bound"]),
-                               list(dofs)), meta
+                               list(dofs), np.array([d not in off for d in dofs])), meta
     if meta["methods"][method]["kind"] in ("sindy", "subnet"):
         from auvid.models import peers
 

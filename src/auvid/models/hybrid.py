@@ -13,7 +13,9 @@ Per modelled DOF, the one-step model is::
   learns what the backbone misses: first on the one-step residual of the increment, then trained
   for simulation by multiple shooting through backbone and networks together (truncated
   rollouts, as SUBNET, Beintema, Toth and Schoukens 2021), the truncation length swept over
-  ``horizons`` and chosen by free runs of the training tests' held-out early-stopping tails.
+  ``horizons`` and chosen by free runs of the training tests' held-out early-stopping tails; a
+  DOF's network is then kept only where it lowers that error (elsewhere the backbone alone
+  simulates the DOF).
 * ``b`` bounds each residual at ``residual_bound`` x the largest residual of the fit samples, and
   the gate ``g`` shrinks it to zero outside the training data: 1 while every input of the
   window's last row lies in its training range, falling linearly to 0 at the envelope's edge
@@ -67,6 +69,7 @@ class HybridPredictor:
     envelope: Envelope
     bound: np.ndarray  # (D,) largest residual allowed, physical units
     dofs: list[str]
+    active: np.ndarray | None = None  # (D,) bool: the DOFs whose residual is used (None: all)
     name: str = NAME
 
     @property
@@ -76,6 +79,8 @@ class HybridPredictor:
     def predict(self, x, state, rudders) -> np.ndarray:
         base = backbone_next(self.backbone, x, state, rudders, self.dofs)
         res = np.clip(self.residual.predict(x, state, rudders), -self.bound, self.bound)
+        if self.active is not None:
+            res = res * self.active
         return base + gate(self.envelope, np.asarray(x)[:, -1])[:, None] * res
 
 
@@ -169,6 +174,7 @@ class HybridFit:
     horizon: int
     tail_scores: dict[int, float] = field(default_factory=dict)
     wall_s: float = 0.0
+    dropped: list[str] = field(default_factory=list)  # DOFs left to the backbone alone
 
 
 def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: HybridSettings,
@@ -204,21 +210,32 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
         tried[h] = (tail_error(stack.net, res, tb),
                     [stack.net.member_state(i) for i in range(len(specs))], record)
     horizon = min(tried, key=lambda h: (tried[h][0], h))
-    _, states, record = tried[horizon]
+    best, states, record = tried[horizon]
     for i, s in enumerate(states):
         stack.net.load_member_state(i, s)
+    # a DOF's residual is kept only where it lowers the tails' free-running error (greedy, in
+    # DOF order): elsewhere the backbone alone simulates that DOF
+    active = np.ones(len(res.dofs), bool)
+    for j in range(len(res.dofs)):
+        trial = active.copy()
+        trial[j] = False
+        err = tail_error(stack.net, res, tb, trial)
+        if err < best:
+            active, best = trial, err
     stack.results = record
     results = stack.finish()
     residual = DTCNPredictor(NAME, [r.model for r in results], res.dofs, res.scaler, "next")
     predictor = HybridPredictor(backbone, residual, data.envelope,
-                                settings.residual_bound * largest, list(res.dofs))
+                                settings.residual_bound * largest, list(res.dofs), active)
     return HybridFit(predictor, results, res, horizon, {h: v[0] for h, v in tried.items()},
-                     time.perf_counter() - t0)
+                     time.perf_counter() - t0,
+                     [d for d, a in zip(res.dofs, active, strict=True) if not a])
 
 
-def tail_error(net, res, backbone: TorchBackbone) -> float:
+def tail_error(net, res, backbone: TorchBackbone, active: np.ndarray | None = None) -> float:
     """Mean squared free-running error (scaled inputs, every modelled DOF) of backbone + networks
-    over the training tests' early-stopping tails, each simulated whole from its first window."""
+    over the training tests' early-stopping tails, each simulated whole from its first window;
+    ``active`` (D,) bool: the DOFs whose network adds its residual (None: all)."""
     import torch
 
     from auvid.models.rollout import RolloutPlan
@@ -228,8 +245,14 @@ def tail_error(net, res, backbone: TorchBackbone) -> float:
                              res.target, res.dt, None, backbone)
     H = int(lengths.max())
     seg = torch.as_tensor(np.nan_to_num(segs, nan=0.0))
+    net = net.eval()
+    if active is not None:
+        mask = torch.as_tensor(np.asarray(active, np.float32))
+        run_net = lambda x: net(x) * mask  # noqa: E731
+    else:
+        run_net = net
     with torch.no_grad():
-        pred = plan.run(net.eval(), seg, res.window, H)  # (T, D, H)
+        pred = plan.run(run_net, seg, res.window, H)  # (T, D, H)
         err = (pred - plan.targets(seg, res.window, H)) ** 2
     valid = torch.as_tensor(np.arange(H)[None, :] < lengths[:, None])[:, None, :]
     err = torch.where(valid & torch.isfinite(err), err, torch.zeros_like(err))

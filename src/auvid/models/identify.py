@@ -229,7 +229,7 @@ def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train
                                physics.gravity, data.dt, data.inputs)
     (staging / NAME).mkdir(parents=True, exist_ok=True)
     save_maneuvering(backbone, staging / NAME / "backbone.json")
-    horizons, tails, bound = {}, {}, None
+    horizons, tails, bound, dropped = {}, {}, None, {}
     for seed in train.seeds:
         fitted = fit_hybrid(data, backbone, model, FitSettings.from_train(train, int(seed)),
                             train.hybrid, int(seed))
@@ -239,12 +239,13 @@ def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train
         out.data[NAME] = fitted.data
         horizons[str(seed)], bound = fitted.horizon, fitted.predictor.bound
         tails[str(seed)] = {str(h): v for h, v in fitted.tail_scores.items()}
+        dropped[str(seed)] = fitted.dropped
         monitor.baseline_done(NAME, int(seed))
     out.methods[NAME] = {"kind": NAME, "seeds": [int(s) for s in train.seeds], "data": NAME,
                          "backbone": f"{NAME}/backbone.json",
                          "backbone_terms": "vehicle.maneuvering" if family == "maneuvering"
                          else "train.hybrid.backbone",
-                         "horizon": horizons, "tail_mse": tails,
+                         "horizon": horizons, "tail_mse": tails, "backbone_only": dropped,
                          "residual_bound": [float(b) for b in bound]}
 
 
