@@ -15,8 +15,13 @@ from pathlib import Path
 def main() -> None:
     from auvid.data.schema import read_dataset
     from auvid.evaluation.freerun import free_run, test_arrays
-    from auvid.models.ensemble import EnsemblePlant, load_predictor, method_seeds, read_manifest
-    from auvid.models.ensemble import scaling_of
+    from auvid.models.ensemble import (
+        EnsemblePlant,
+        load_predictor,
+        method_seeds,
+        read_manifest,
+        scaling_of,
+    )
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=Path("."), help="a study folder (models/)")
