@@ -1,24 +1,36 @@
-"""Guidance and autopilot for the library tests, written out: the paper's gains (Sec. 6.2.4), the
-default LOS of conf/follow/default.yaml, fins limited to 20 deg and 30 deg/s, positive signs."""
+"""Guidance and autopilot for the library tests: the default LOS and PID gains of
+conf/follow/default.yaml (read from it, not copied), fins limited to 20 deg and 30 deg/s, and
+positive actuator signs (a test's own choices; the stage takes them from the vehicle and probes
+the signs on the physics plant)."""
 
 from __future__ import annotations
+
+import dataclasses
+from functools import cache
 
 import numpy as np
 
 from auvid.control.following import Autopilot
 from auvid.control.los import LOSParams
-from auvid.control.pid import FinLimits, PIDGains
+from auvid.control.pid import FinLimits
+from auvid.control.settings import FollowSettings
 
-LOS = dict(mode="lookahead", lookahead_m=10.0, lookahead_vertical_m=None, radius_m=12.0,
-           acceptance_radius_m=5.0, kappa=1.0, reset_integral_on_switch=True, max_pitch_deg=30.0)
+
+@cache
+def follow_defaults() -> FollowSettings:
+    from auvid.config import compose
+    from auvid.settings import from_section
+
+    return from_section(FollowSettings, compose().follow, "follow")
 
 
 def los(**changes) -> LOSParams:
-    return LOSParams(**(LOS | changes))
+    return dataclasses.replace(follow_defaults().los, **changes)
 
 
 def autopilot(**changes) -> Autopilot:
-    base = dict(heading=PIDGains(1.0, 0.0, 1.5), pitch=PIDGains(2.0, 0.5, 1.5),
+    s = follow_defaults().autopilot
+    base = dict(heading=s.heading, pitch=s.pitch,
                 fins=FinLimits(np.deg2rad(20.0), np.deg2rad(30.0)), heading_sign=1.0,
-                pitch_sign=1.0, anti_windup="clamp", tracking_time_s=None)
+                pitch_sign=1.0, anti_windup=s.anti_windup, tracking_time_s=s.tracking_time_s)
     return Autopilot(**(base | changes))
