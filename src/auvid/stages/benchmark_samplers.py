@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from auvid.config import ConfigError
+from auvid.config import ConfigError, PathSettings
 
 
 def run(cfg, *subcommands: str) -> None:
@@ -22,6 +22,7 @@ def run(cfg, *subcommands: str) -> None:
     if subcommands:
         raise ConfigError(f"auvid benchmark-samplers takes no sub-command, got {list(subcommands)}")
     settings = from_section(BenchmarkSettings, cfg.benchmark, "benchmark")
+    paths = from_section(PathSettings, cfg.paths, "paths")
     if not settings.enabled:
         switched_off(cfg)
         return
@@ -35,7 +36,7 @@ def run(cfg, *subcommands: str) -> None:
         table["note"] = [f"reduced: {settings.reduced[o].describe()}" if o in settings.reduced
                          else "" for o in table["optimiser"]]
         ranks = rank_table(table)
-        tables, figures = Path(cfg.paths.tables), Path(cfg.paths.figures) / "benchmark"
+        tables, figures = Path(paths.tables), Path(paths.figures) / "benchmark"
         csvs = [write_csv(tables / "sampler_benchmark.csv", table),
                 write_csv(tables / "sampler_benchmark_ranks.csv", ranks)]
         figs = [save_figure(convergence_grid(results, dim, variant),
@@ -46,7 +47,7 @@ def run(cfg, *subcommands: str) -> None:
                    "rank": {f"{r.optimiser}_d{r.dim}": {k: r[k] for k in ranks.columns
                                                        if k.startswith("rank_")}
                             for _, r in ranks.iterrows()}}
-        metrics_path = write_json(Path(cfg.paths.metrics) / "sampler_benchmark.json", metrics)
+        metrics_path = write_json(Path(paths.metrics) / "sampler_benchmark.json", metrics)
         tracking.log_table(table, "sampler_benchmark.csv")
         tracking.log_table(ranks, "sampler_benchmark_ranks.csv")
         tracking.log_files(figs, artifact_path="figures")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from auvid.config import ConfigError
+from auvid.config import ConfigError, PathSettings
 
 
 def run(cfg, *subcommands) -> None:
@@ -21,16 +21,17 @@ def run(cfg, *subcommands) -> None:
         raise ConfigError(f"auvid evaluate takes no sub-command, got {list(subcommands)}")
     t0 = time.perf_counter()
     s = from_section(EvaluateSettings, cfg.evaluate, "evaluate")
-    ev = evaluate(Path(cfg.paths.models), Path(cfg.paths.truth), s)
+    paths = from_section(PathSettings, cfg.paths, "paths")
+    ev = evaluate(Path(paths.models), Path(paths.truth), s)
     ev.metrics["wall_s"] = time.perf_counter() - t0
-    tdir, fdir = Path(cfg.paths.tables), artifacts.figure_dir(cfg, "identification")
+    tdir, fdir = Path(paths.tables), artifacts.figure_dir(cfg, "identification")
     figures = _figures(ev, fdir) if s.figures else []
     with tracking.stage_run(cfg, "evaluate", tags={"reference": ",".join(ev.references)}):
         tracking.log_config(cfg, ["evaluate"])
         for name, frame in ev.tables.items():
             artifacts.write_csv(tdir / name, frame)
             tracking.log_table(frame, name)
-        artifacts.write_json(Path(cfg.paths.metrics) / "evaluate.json", ev.metrics)
+        artifacts.write_json(Path(paths.metrics) / "evaluate.json", ev.metrics)
         tracking.log_metrics(ev.metrics)
         tracking.log_files(figures, artifact_path="figures")
         champions = tracking.set_champions(cfg, ev.champions)

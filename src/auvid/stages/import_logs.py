@@ -12,6 +12,7 @@ from pathlib import Path
 
 def run(cfg, *subcommands: str) -> None:
     from auvid import tracking
+    from auvid.config import PathSettings
     from auvid.data.importer import ImportSettings, import_logs
     from auvid.data.schema import write_dataset
     from auvid.settings import from_section
@@ -19,6 +20,7 @@ def run(cfg, *subcommands: str) -> None:
     if subcommands:
         raise ValueError(f"auvid import takes no sub-command, got {list(subcommands)}")
     settings = from_section(ImportSettings, cfg.importer, "importer")
+    paths = from_section(PathSettings, cfg.paths, "paths")
     manifest, tables, notes = import_logs(Path(settings.input_dir), settings, settings.vehicle)
     with tracking.stage_run(cfg, "import", tags={"vehicle": settings.vehicle}):
         tracking.log_config(cfg, ["importer"])
@@ -34,7 +36,7 @@ def run(cfg, *subcommands: str) -> None:
         if settings.figures:
             from auvid.data.figures import plot_test
 
-            folder = Path(cfg.paths.figures) / "import"
+            folder = Path(paths.figures) / "import"
             for info in manifest.tests:
                 figures.append(plot_test(tables[info.name], f"{info.name} ({info.kind}, {info.split})",
                                          folder / f"{info.name}.png", dofs=info.extra.get("dofs")))

@@ -18,8 +18,9 @@ def run(cfg, *subcommands: str) -> None:
     if subcommands:
         raise ConfigError(f"auvid plan takes no sub-command, got {list(subcommands)}")
     settings = from_section(PlanSettings, cfg.plan, "plan")
+    paths = from_section(PathSettings, cfg.paths, "paths")
     if not settings.enabled:
-        switched_off(from_section(PathSettings, cfg.paths, "paths"))
+        switched_off(paths)
         return
 
     with tracking.stage_run(cfg, "plan", tags={"source": settings.source}):
@@ -28,13 +29,13 @@ def run(cfg, *subcommands: str) -> None:
         plan = plan_route(settings, int(cfg.seed))
 
         # every result is computed: now write, each output atomically
-        tables, fig_dir, route_dir = Path(cfg.paths.tables), figure_dir(cfg, "planning"), Path(cfg.paths.route)
+        tables, fig_dir, route_dir = Path(paths.tables), figure_dir(cfg, "planning"), Path(paths.route)
         write_csv(tables / "table8_planning.csv", plan.table8)
         write_csv(tables / "table9_waypoints.csv", plan.table9)
         with atomic_dir(route_dir) as staging:
             write_csv(staging / "waypoints.csv", plan.table9[["index", "x", "y", "z"]])
             write_json(staging / "route.json", plan.summary)
-        metrics_path = write_json(Path(cfg.paths.metrics) / "planning.json", plan.metrics)
+        metrics_path = write_json(Path(paths.metrics) / "planning.json", plan.metrics)
         written = [save_figure(fig, fig_dir / name) for name, fig in plan.figures.items()]
 
         tracking.log_metrics({k.replace(".", "_"): v for k, v in plan.metrics.items()})

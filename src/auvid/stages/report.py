@@ -6,6 +6,7 @@ from pathlib import Path
 
 from auvid import tracking
 from auvid.artifacts import atomic_write_text, write_csv
+from auvid.config import PathSettings
 from auvid.settings import from_section
 
 STAGE_GROUPS = ("simulate", "importer", "denoise", "benchmark", "tune", "train", "evaluate", "plan",
@@ -22,8 +23,9 @@ def run(cfg, *subcommands: str) -> None:
     if subcommands:
         raise ValueError(f"auvid report takes no sub-command, got {list(subcommands)}")
     settings = from_section(ReportSettings, cfg.report, "report")
+    paths = from_section(PathSettings, cfg.paths, "paths")
     out_dir = Path(OmegaConf.select(cfg, "paths.report", default=None) or settings.out_dir)
-    tables_dir, figures_dir = Path(cfg.paths.tables), Path(cfg.paths.figures)
+    tables_dir, figures_dir = Path(paths.tables), Path(paths.figures)
     tables = claims.load_tables(tables_dir)
     extra = {}
     if "following_errors" in tables:
@@ -33,7 +35,7 @@ def run(cfg, *subcommands: str) -> None:
         experiment_id, stages = tracking.latest_stage_runs(cfg)
         groups = {g: OmegaConf.to_container(cfg[g]) for g in STAGE_GROUPS if g in cfg}
         prov = Provenance.gather(
-            data_dir=Path(cfg.paths.raw), study=str(cfg.study_name), profile=str(cfg.study.profile),
+            data_dir=Path(paths.raw), study=str(cfg.study_name), profile=str(cfg.study.profile),
             seed=OmegaConf.select(cfg, "seed", default=None), tracking_uri=tracking.tracking_uri(cfg),
             mlflow_ui=settings.mlflow_ui, experiment_id=experiment_id,
             report_run_id=run_.info.run_id, stages=stages,

@@ -8,7 +8,7 @@ import time
 import warnings
 from pathlib import Path
 
-from auvid.config import ConfigError
+from auvid.config import ConfigError, PathSettings
 
 
 def run(cfg, *subcommands) -> None:
@@ -27,16 +27,17 @@ def run(cfg, *subcommands) -> None:
     t0 = time.perf_counter()
     model = from_section(ModelSettings, cfg.model, "model")
     train = from_section(TrainSettings, cfg.train, "train")
+    paths = from_section(PathSettings, cfg.paths, "paths")
     torch.set_num_threads(train.num_threads)
-    folder = dataset_folder(Path(cfg.paths.denoised), Path(cfg.paths.raw))
+    folder = dataset_folder(Path(paths.denoised), Path(paths.raw))
     data_hash = artifacts.dir_hash(folder)
-    tuned_file = Path(cfg.paths.tuned) / "hyperparameters.json"
+    tuned_file = Path(paths.tuned) / "hyperparameters.json"
     present = read_manifest(folder).dofs  # a ship's logs have no w, p or q to be tuned for
     tuned = read_tuned(tuned_file, train.seeds, [d for d in train.dofs if d in present])
     if tuned is None:
         warnings.warn(f"{tuned_file} does not exist: no DBO-DTCN is trained (Table 6 will say "
                       "so); run `auvid tune` for the tuned models", stacklevel=1)
-    models_dir = Path(cfg.paths.models)
+    models_dir = Path(paths.models)
     with tracking.stage_run(cfg, "train", tags={"data_hash": data_hash}), \
             artifacts.atomic_dir(models_dir) as staging:
         tracking.log_config(cfg, ["model", "train"])
@@ -46,13 +47,13 @@ def run(cfg, *subcommands) -> None:
             out = identify(folder, model, train, tuned, staging, data_hash, _physics(cfg),
                            monitor)
         table = pd.DataFrame(out.rows)
-        artifacts.write_csv(Path(cfg.paths.tables) / "train_summary.csv", table)
+        artifacts.write_csv(Path(paths.tables) / "train_summary.csv", table)
         tracking.log_table(table, "train_summary.csv")
         tracking.log_dtcn_versions(cfg, out.results, out.data, data_hash)
         metrics = {f"{r['method']}.s{r['seed']}.{r['dof']}.es_rmse": r["es_rmse"]
                    for r in out.rows if r.get("seed") is not None}
         metrics |= {"wall_s": time.perf_counter() - t0, "dbo_dtcn_trained": int(tuned is not None)}
-        artifacts.write_json(Path(cfg.paths.metrics) / "train.json", metrics)
+        artifacts.write_json(Path(paths.metrics) / "train.json", metrics)
         tracking.log_metrics(metrics)
     for (method, seed), res in out.results.items():
         if isinstance(res, list):
@@ -62,7 +63,7 @@ def run(cfg, *subcommands) -> None:
     n_dtcn = sum(len(r) for r in out.results.values() if isinstance(r, list))
     progress.summary("train", f"{n_dtcn} DTCNs and {len(out.methods)} methods "
                      f"({', '.join(out.methods)}) -> {models_dir}/; summary -> "
-                     f"{Path(cfg.paths.tables) / 'train_summary.csv'}", t0)
+                     f"{Path(paths.tables) / 'train_summary.csv'}", t0)
 
 
 class TrainProgress:
