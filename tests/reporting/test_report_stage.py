@@ -47,7 +47,12 @@ def test_report_opens_with_findings_and_embeds_its_figures(scratch_study):
     summary = pd.read_csv(out / "study_claims.csv")
     assert len(summary) == len(cl.RULES)
     na = summary[summary["verdict"] == cl.NOT_COMPARABLE]
-    assert set(na["key"]) == {"threshold", "basis", "samplers", "benchmark", "hybrid"}
+    acc = pd.read_csv(out / "tables" / "table6_accuracy.csv")
+    trained = "hybrid" in set(acc["method"])  # the committed tables have it since d94d206
+    assert set(na["key"]) == {"threshold", "basis", "samplers", "benchmark"} | (
+        set() if trained else {"hybrid"})
+    assert set(summary.loc[summary["key"] == "hybrid", "verdict"]) <= (
+        {cl.HOLDS, cl.FAILS, cl.NO_MODEL_SIMULATES} if trained else {cl.NOT_COMPARABLE})
     assert "table_denoise_threshold_verdict.csv is missing: stage denoise" in md
     assert "Stage `tune` wrote no `sampler_hpo.csv` (not run in this study, or failed)" in md
     assert set(summary.loc[summary["key"] == "accuracy", "verdict"]) <= {cl.HOLDS, cl.FAILS}
