@@ -76,7 +76,7 @@ def test_the_backbone_models_all_six_dofs_with_its_own_terms(backbone, data):
 
 def test_the_torch_backbone_equals_the_numpy_one(backbone, data):
     res, _ = residual_data(data, backbone)
-    tb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler, res.dofs)
+    tb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler)
     w = data.es_windows
     x = torch.as_tensor(res.scaler.x(w.x[:50, -1:]))[:, 0]  # (B, F) last rows, scaled
     got = tb(x[:, None].expand(-1, len(res.dofs), -1)).numpy()  # (B, M): model m's own DOF

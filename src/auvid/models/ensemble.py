@@ -80,31 +80,31 @@ def load_predictor(models_dir: Path, method: str, seed: int | None = None):
         raise FileNotFoundError(f"{models_dir / method}: no models for seed {seed} "
                                 f"(trained seeds: {seeds})")
     dofs, target = meta["dofs"], meta["target"]
-    scaler, _ = scaling_of(meta, method)
+    scaler, envelope = scaling_of(meta, method)
     folder = models_dir / method / f"s{seed}"
     if method == "persistence":
         return baselines.Persistence(dofs), meta
-    if meta["methods"][method]["kind"] == "dtcn":
+    info = meta["methods"][method]
+    if info["kind"] == "dtcn":
         models = [load_dtcn(folder / d)[0] for d in dofs]
         return baselines.DTCNPredictor(method, models, dofs, scaler, target), meta
-    if meta["methods"][method]["kind"] == "hybrid":
+    if info["kind"] == "hybrid":
         from auvid.models.hybrid import HybridPredictor
         from auvid.models.maneuvering import load_maneuvering
 
-        info = meta["methods"][method]
         residual = baselines.DTCNPredictor(method, [load_dtcn(folder / d)[0] for d in dofs], dofs,
                                            scaler, "next")
         off = set(info.get("backbone_only", {}).get(str(seed), []))
         return HybridPredictor(load_maneuvering(models_dir / info["backbone"]), residual,
-                               scaling_of(meta, method)[1], np.asarray(info["residual_bound"]),
+                               envelope, np.asarray(info["residual_bound"]),
                                list(dofs), np.array([d not in off for d in dofs])), meta
-    if meta["methods"][method]["kind"] in ("sindy", "subnet"):
+    if info["kind"] in ("sindy", "subnet"):
         from auvid.models import peers
 
-        path = folder / meta["methods"][method]["file"]
+        path = folder / info["file"]
         if not path.is_file():
             raise FileNotFoundError(f"{path} not found (re-run `auvid train`)")
-        load = peers.load_sindy if method == "sindy" else peers.load_subnet
+        load = peers.load_sindy if info["kind"] == "sindy" else peers.load_subnet
         return load(path), meta
     if method in WINDOW_METHODS:
         import joblib

@@ -36,13 +36,7 @@ import numpy as np
 
 from auvid.data.schema import RUDDERS, STATE
 from auvid.models.features import Envelope, Scaler, target_of
-from auvid.models.maneuvering import (
-    LENGTH_POWER,
-    ManeuveringModel,
-    design,
-    prime_variables,
-    speed_squared,
-)
+from auvid.models.maneuvering import ManeuveringModel
 from auvid.models.settings import HybridSettings
 
 NAME = "hybrid"
@@ -89,17 +83,16 @@ class TorchBackbone:
     residual's scaled target units (so that the networks' outputs add to it): the
     ``RolloutPlan.backbone`` of the simulation training."""
 
-    def __init__(self, backbone: ManeuveringModel, model_dofs: list[str], inputs: list[str],
-                 scaler: Scaler, dofs: list[str]):
+    def __init__(self, backbone: ManeuveringModel, dofs: list[str], inputs: list[str],
+                 scaler: Scaler):
+        """``dofs``: the DOF of each model (the residual's target order, ``scaler``'s)."""
         import torch
 
         self.model, self.inputs = backbone, list(inputs)
         self.x_mean = torch.tensor(np.asarray(scaler.x_mean, float), dtype=torch.float32)
         self.x_std = torch.tensor(np.asarray(scaler.x_std, float), dtype=torch.float32)
-        y_std = np.asarray(scaler.y_std, float)
-        self.pick = torch.tensor([backbone.dofs.index(d) for d in model_dofs])
-        self.inv_y_std = torch.tensor([1.0 / y_std[dofs.index(d)] for d in model_dofs],
-                                      dtype=torch.float32)
+        self.pick = torch.tensor([backbone.dofs.index(d) for d in dofs])
+        self.inv_y_std = torch.tensor(1.0 / np.asarray(scaler.y_std, float), dtype=torch.float32)
         self.coefficients = {d: torch.tensor(np.asarray(backbone.coefficients[d], float),
                                              dtype=torch.float32) for d in backbone.dofs}
         self.state_cols = [(STATE.index(c), i) for i, c in enumerate(self.inputs) if c in STATE]
@@ -119,14 +112,10 @@ class TorchBackbone:
         ds = (phys[:, self.col[RUDDERS[1]]] if RUDDERS[1] in self.col else zero) \
             if m.uses_ds else None
         n = None
-        if m._uses_n:
+        if m.uses_n:
             n = phys[:, self.col["n"]] if "n" in self.col else \
                 torch.full((B * M,), float(m.n_nominal_rps), dtype=phys.dtype)
-        values = prime_variables(state, delta, n, m.length_m, m.gravity, m.min_speed_mps, ds)
-        U2 = speed_squared(state)
-        acc = torch.stack([U2 / m.length_m ** LENGTH_POWER[d]
-                           * (design(m._terms[d], values) @ self.coefficients[d])
-                           for d in m.dofs], dim=1).reshape(B, M, len(m.dofs))
+        acc = m.nu_dot(state, delta, n, ds, self.coefficients).reshape(B, M, len(m.dofs))
         own = acc.gather(2, self.pick.expand(B, M)[..., None])[..., 0]
         return m.dt * own * self.inv_y_std
 
@@ -174,7 +163,12 @@ class HybridFit:
     horizon: int
     tail_scores: dict[int, float] = field(default_factory=dict)
     wall_s: float = 0.0
-    dropped: list[str] = field(default_factory=list)  # DOFs left to the backbone alone
+
+    @property
+    def dropped(self) -> list[str]:
+        """The DOFs left to the backbone alone (their residual did not help the tails)."""
+        p = self.predictor
+        return [d for d, a in zip(p.dofs, p.active, strict=True) if not a]
 
 
 def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: HybridSettings,
@@ -194,7 +188,7 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
                              seed=int(seed))
     specs = [ModelSpec(d, model.default_hparams(), int(seed)) for d in res.dofs]
     stack = fit_one_step(specs, res, model, fs, on_epoch)
-    tb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler, res.dofs)
+    tails = Tails(res, TorchBackbone(backbone, res.dofs, res.inputs, res.scaler))
     one_step = [stack.net.member_state(i) for i in range(len(specs))]
     tried: dict[int, tuple[float, list, list]] = {}
     for h in sorted(set(int(h) for h in settings.horizons)):
@@ -205,9 +199,9 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
                                      max(1, min(5, h)), max(int(settings.stride), h // 2),
                                      int(settings.batch_size), float(settings.lr_factor),
                                      int(settings.simulation_epochs))
-            fit_simulation(stack, res, sim, fs, on_epoch, backbone=tb)
+            fit_simulation(stack, res, sim, fs, on_epoch, backbone=tails.plan.backbone)
         record = [dataclasses.replace(r) for r in stack.results]
-        tried[h] = (tail_error(stack.net, res, tb),
+        tried[h] = (tails.error(stack.net),
                     [stack.net.member_state(i) for i in range(len(specs))], record)
     horizon = min(tried, key=lambda h: (tried[h][0], h))
     best, states, record = tried[horizon]
@@ -219,7 +213,7 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
     for j in range(len(res.dofs)):
         trial = active.copy()
         trial[j] = False
-        err = tail_error(stack.net, res, tb, trial)
+        err = tails.error(stack.net, trial)
         if err < best:
             active, best = trial, err
     stack.results = record
@@ -228,35 +222,41 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
     predictor = HybridPredictor(backbone, residual, data.envelope,
                                 settings.residual_bound * largest, list(res.dofs), active)
     return HybridFit(predictor, results, res, horizon, {h: v[0] for h, v in tried.items()},
-                     time.perf_counter() - t0,
-                     [d for d, a in zip(res.dofs, active, strict=True) if not a])
+                     time.perf_counter() - t0)
 
 
-def tail_error(net, res, backbone: TorchBackbone, active: np.ndarray | None = None) -> float:
-    """Mean squared free-running error (scaled inputs, every modelled DOF) of backbone + networks
-    over the training tests' early-stopping tails, each simulated whole from its first window;
-    ``active`` (D,) bool: the DOFs whose network adds its residual (None: all)."""
-    import torch
+class Tails:
+    """The training tests' early-stopping tails as one batch of whole free runs through backbone
+    and networks (built once per fit): ``error`` scores a network on them."""
 
-    from auvid.models.rollout import RolloutPlan
+    def __init__(self, res, backbone: TorchBackbone):
+        import torch
 
-    segs, lengths = res.es_tails()
-    plan = RolloutPlan.build("ensemble", list(res.dofs), res.inputs, res.dofs, res.scaler,
-                             res.target, res.dt, None, backbone)
-    H = int(lengths.max())
-    seg = torch.as_tensor(np.nan_to_num(segs, nan=0.0))
-    net = net.eval()
-    if active is not None:
-        mask = torch.as_tensor(np.asarray(active, np.float32))
-        run_net = lambda x: net(x) * mask  # noqa: E731
-    else:
-        run_net = net
-    with torch.no_grad():
-        pred = plan.run(run_net, seg, res.window, H)  # (T, D, H)
-        err = (pred - plan.targets(seg, res.window, H)) ** 2
-    valid = torch.as_tensor(np.arange(H)[None, :] < lengths[:, None])[:, None, :]
-    err = torch.where(valid & torch.isfinite(err), err, torch.zeros_like(err))
-    bad = ~torch.isfinite(pred) & valid
-    if bool(bad.any()):
-        return float("inf")
-    return float(err.sum() / (valid.sum() * err.shape[1]))
+        from auvid.models.rollout import RolloutPlan
+
+        segs, lengths = res.es_tails()
+        self.plan = RolloutPlan.build("ensemble", list(res.dofs), res.inputs, res.dofs,
+                                      res.scaler, res.target, res.dt, None, backbone)
+        self.window, self.H = res.window, int(lengths.max())
+        self.seg = torch.as_tensor(np.nan_to_num(segs, nan=0.0))
+        self.target = self.plan.targets(self.seg, self.window, self.H)
+        self.valid = torch.as_tensor(np.arange(self.H)[None, :] < lengths[:, None])[:, None, :]
+
+    def error(self, net, active: np.ndarray | None = None) -> float:
+        """Mean squared free-running error (scaled inputs, every modelled DOF) of backbone +
+        ``net`` over the tails, each simulated whole from its first window (inf where a run is
+        not finite); ``active`` (D,) bool: the DOFs whose network adds its residual (None: all)."""
+        import torch
+
+        net = net.eval()
+        if active is not None:
+            mask = torch.as_tensor(np.asarray(active, np.float32))
+            run_net = lambda x: net(x) * mask  # noqa: E731
+        else:
+            run_net = net
+        with torch.no_grad():
+            pred = self.plan.run(run_net, self.seg, self.window, self.H)  # (T, D, H)
+        if bool((~torch.isfinite(pred) & self.valid).any()):
+            return float("inf")
+        err = torch.where(self.valid, (pred - self.target) ** 2, torch.zeros_like(pred))
+        return float(err.sum() / (self.valid.sum() * err.shape[1]))

@@ -236,11 +236,11 @@ def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train
         for r in fitted.results:
             store.save_dtcn(staging / NAME / f"s{seed}" / r.dof, r, fitted.data, NAME, data_hash)
         out.results[(NAME, int(seed))] = (fitted.predictor, fitted.wall_s)
-        out.data[NAME] = fitted.data
         horizons[str(seed)], bound = fitted.horizon, fitted.predictor.bound
         tails[str(seed)] = {str(h): v for h, v in fitted.tail_scores.items()}
         dropped[str(seed)] = fitted.dropped
         monitor.baseline_done(NAME, int(seed))
+    out.data[NAME] = fitted.data  # the residual's scaling: the same for every seed
     out.methods[NAME] = {"kind": NAME, "seeds": [int(s) for s in train.seeds], "data": NAME,
                          "backbone": f"{NAME}/backbone.json",
                          "backbone_terms": "vehicle.maneuvering" if family == "maneuvering"

@@ -86,13 +86,18 @@ def parse_term(text: str) -> Term:
     return Term(compact, tuple(factors))
 
 
+def _xp(a):
+    """The array library of ``a``: torch for a tensor, else numpy (torch imported only then)."""
+    return __import__("torch") if type(a).__module__.startswith("torch") else np
+
+
 def prime_variables(state, delta, n, length: float, gravity: float, min_speed: float,
                     ds=None) -> dict:
     """The prime-system variables of ``state`` (B, 12) [SNAME 1950 non-dimensionalisation], with
     U = sqrt(u^2 + v^2 + w^2). Numpy arrays, or torch tensors (in training: there U is floored at
     ``min_speed`` instead of refused). ``ds``: the stern planes (delta2), where modelled."""
-    torch_ = type(state).__module__.startswith("torch")
-    xp = __import__("torch") if torch_ else np
+    xp = _xp(state)
+    torch_ = xp is not np
     u, v, w = state[:, STATE.index("u")], state[:, STATE.index("v")], state[:, STATE.index("w")]
     U = xp.hypot(xp.hypot(u, v), w)  # hypot(a, 0) = |a|: a ship's U is hypot(u, v) exactly
     if torch_:
@@ -118,8 +123,13 @@ def prime_variables(state, delta, n, length: float, gravity: float, min_speed: f
 
 def speed_squared(state):
     """U^2 = u^2 + v^2 + w^2 of ``state`` (B, 12), as ``prime_variables`` has U."""
-    xp = __import__("torch") if type(state).__module__.startswith("torch") else np
+    xp = _xp(state)
     return xp.hypot(xp.hypot(state[:, 0], state[:, 1]), state[:, 2]) ** 2
+
+
+def _needed_dofs(term: Term) -> set[str]:
+    """The DOFs a vehicle must model for ``term``'s variables (``NEEDS``)."""
+    return {NEEDS[v] for v in term.variables if v in NEEDS}
 
 
 def _check_terms(terms: dict[str, list[Term]], dofs: list[str], has_n: bool) -> None:
@@ -128,7 +138,7 @@ def _check_terms(terms: dict[str, list[Term]], dofs: list[str], has_n: bool) -> 
             raise ManeuveringError(f"maneuvering.terms has no entry for DOF {dof!r} (the data "
                                    f"have {dofs})")
         for term in terms[dof]:
-            lacking = sorted({NEEDS[v] for v in term.variables if v in NEEDS} - set(dofs))
+            lacking = sorted(_needed_dofs(term) - set(dofs))
             if lacking:
                 raise ManeuveringError(f"vehicle.maneuvering.terms.{dof}: term {term.text!r} "
                                        f"needs {' and '.join(_NEEDS_TEXT[d] for d in lacking)}, "
@@ -148,17 +158,16 @@ def usable_terms(terms: dict, dofs: list[str]) -> tuple[dict, list[str]]:
             continue
         kept[dof] = []
         for text in texts:
-            need = {NEEDS[v] for v in parse_term(text).variables if v in NEEDS}
-            (kept[dof].append(text) if need <= set(dofs) else dropped.append(f"{dof}: {text}"))
+            if _needed_dofs(parse_term(text)) <= set(dofs):
+                kept[dof].append(text)
+            else:
+                dropped.append(f"{dof}: {text}")
     return kept, dropped
 
 
 def design(terms: list[Term], values: dict) -> np.ndarray:
     """(B, K) regressors (numpy) or tensor (torch) of ``terms``."""
-    first = next(iter(values.values()))
-    xp = __import__("torch") if type(first).__module__.startswith("torch") else np
-    return xp.stack([t(values) for t in terms], axis=1) if xp is np else \
-        xp.stack([t(values) for t in terms], dim=1)
+    return _xp(next(iter(values.values()))).stack([t(values) for t in terms], 1)
 
 
 # ---- the model ----------------------------------------------------------------------------------
@@ -181,25 +190,26 @@ class ManeuveringModel:
     def __post_init__(self):
         self._terms = {d: [parse_term(t) for t in self.terms[d]] for d in self.dofs}
         self._dof_index = [STATE.index(d) for d in self.dofs]
-        self._uses_n = any("n" in t.variables for d in self.dofs for t in self._terms[d])
+        self.uses_n = any("n" in t.variables for d in self.dofs for t in self._terms[d])
         self.uses_ds = any("ds" in t.variables for d in self.dofs for t in self._terms[d])
 
     def nu_dot(self, state: np.ndarray, delta: np.ndarray, n: np.ndarray | None,
-               ds: np.ndarray | None = None) -> np.ndarray:
+               ds: np.ndarray | None = None, coefficients: dict | None = None) -> np.ndarray:
         """(B, D) body accelerations of ``dofs`` at ``state`` (B, 12), rudder ``delta`` (B,) and
-        stern planes ``ds`` (B,, where the terms use them)."""
-        if self._uses_n and n is None:
+        stern planes ``ds`` (B,, where the terms use them). Numpy arrays, or torch tensors with
+        ``coefficients`` (DOF -> tensor) in place of the fitted arrays and ``n`` given where
+        the terms use it."""
+        if self.uses_n and n is None:
             if self.n_nominal_rps is None:
                 raise ManeuveringError("the model uses the propeller speed n: give it")
             n = np.full(len(state), self.n_nominal_rps)
-        values = prime_variables(state, delta, n if self._uses_n else None, self.length_m,
+        values = prime_variables(state, delta, n if self.uses_n else None, self.length_m,
                                  self.gravity, self.min_speed_mps, ds)
         U2 = speed_squared(state)
-        out = np.empty((len(state), len(self.dofs)))
-        for i, d in enumerate(self.dofs):
-            f = design(self._terms[d], values) @ self.coefficients[d]
-            out[:, i] = U2 / self.length_m ** LENGTH_POWER[d] * f
-        return out
+        coefficients = self.coefficients if coefficients is None else coefficients
+        return _xp(state).stack([U2 / self.length_m ** LENGTH_POWER[d]
+                                 * (design(self._terms[d], values) @ coefficients[d])
+                                 for d in self.dofs], 1)
 
     def predict(self, x, state, rudders, n=None) -> np.ndarray:
         """Next body velocities (B, D): one forward-Euler step of ``dt``. The propeller speed is

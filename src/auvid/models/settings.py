@@ -157,8 +157,8 @@ class RegistrySettings:
 
 @dataclass(frozen=True)
 class HybridSettings:
-    """``train.hybrid``: the grey box (``auvid.models.hybrid``): the backbone's terms where the vessel has none, and how the residual
-    networks are trained.
+    """``train.hybrid``: the grey box (``auvid.models.hybrid``): the backbone's terms where the
+    vessel has none, and how the residual networks are trained.
 
     Args:
         backbone: manoeuvring-model settings (terms per DOF, ridge, derivative half-width,
@@ -169,7 +169,8 @@ class HybridSettings:
             training alone. The one with the lowest free-running error on the early-stopping
             tails is kept.
         simulation_epochs: epochs of each simulation training.
-        stride: one rollout segment every ``stride`` samples.
+        stride: one rollout segment every ``max(stride, horizon / 2)`` samples (a longer
+            horizon costs as much per epoch as a short one).
         batch_size: segments per batch of the simulation training.
         lr_factor: its learning rate is conf/model's ``lr`` x this.
         residual_bound: each residual is clipped at this x the largest one of the fit samples.
