@@ -35,6 +35,7 @@ stages:
       - src/auvid/vehicle/plant.py
       - src/auvid/vehicle/settings.py
       - src/auvid/vehicle/simulator.py
+      - src/auvid/vehicle/vessel.py
     params:
       - seed
       - vehicle

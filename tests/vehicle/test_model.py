@@ -112,13 +112,13 @@ def test_batched_plant_matches_single_runs_and_current_only_drifts(remus):
 
 
 def test_bad_parameters_are_rejected(remus):
-    from auvid.vehicle.params import VehicleParams
-
-    data = {f: getattr(remus, f) for f in remus.__dataclass_fields__ if f != "extra"}
-    with pytest.raises(ValueError, match="mass_kg"):
-        VehicleParams.from_config({**data, "mass_kg": -1.0})
-    with pytest.raises(ValueError, match="missing key"):
-        VehicleParams.from_config({k: v for k, v in data.items() if k != "fins"})
+    with pytest.raises(ValueError, match=r"^mass_kg = -1.0 must be positive and finite$"):
+        remus.replace(mass_kg=-1.0)
+    with pytest.raises(ValueError, match=r"^family fossen6dof needs fins$"):
+        remus.replace(fins=None)
+    with pytest.raises(ValueError, match=r"vehicle 'remus100': the mass matrix M_RB \+ M_A is not "
+                                         r"positive definite \(check mass_kg, .*added_mass\)"):
+        remus.replace(added_mass={"Xudot": 40.0})
 
 
 def test_plant_from_settings_uses_the_study_settings(remus, campaign):

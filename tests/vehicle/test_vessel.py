@@ -44,6 +44,10 @@ def test_composed_study_config_carries_the_family(study_dir):
     ("remus100", {"inertia_kgm2": {"Ixx": 0.177, "Iyy": None, "Izz": 3.45}},
      r"mass properties unknown \(inertia_kgm2.Iyy\)"),
     ("remus100", {"beam_m": 0.2}, r"vehicle: beam_m: not used by family fossen6dof"),
+    ("remus100", {"mass_kg": -1.0}, r"vehicle: mass_kg = -1.0 must be positive and finite"),
+    ("remus100", {"diameter_m": 0}, r"vehicle: diameter_m = 0.0 must be positive and finite"),
+    ("kvlcc2", {"inertia_kgm2": {"Izz": -1.0}},
+     r"vehicle: inertia_kgm2.Izz = -1.0 must be positive and finite"),
     ("remus100", {"family": "tank"}, r"vehicle.family='tank': choose one of \['fossen6dof', 'maneuvering'\]"),
     ("kvlcc2", {"fins": {"Yuudr": 1.0}}, r"vehicle: fins: not used by family maneuvering"),
     ("kvlcc2", {"maneuvering": None}, r"vehicle: family maneuvering needs maneuvering"),
@@ -59,15 +63,14 @@ def test_bad_vessels_name_what_to_give(name, change, message):
         from_section(Vessel, data, "vehicle")
 
 
-def test_the_fossen_simulator_refuses_other_families_and_unknown_mass():
+def test_the_fossen_simulator_is_the_checked_vessel_of_family_fossen6dof():
     with pytest.raises(ValueError, match=r"vehicle 'kvlcc2' has family 'maneuvering': the Fossen "
                                          r"6-DOF simulator and its baseline need .*family: fossen6dof"):
-        VehicleParams.from_config(load("kvlcc2"))
-    with pytest.raises(ValueError, match=r"vehicle 'remus100': mass properties unknown \(mass_kg\)"
-                                         r".*or use family: maneuvering"):
-        VehicleParams.from_config({**load("remus100"), "mass_kg": None})
-    params = VehicleParams.from_config(load("remus100"))
-    assert params.extra == {"family": "fossen6dof"}
+        VehicleParams.from_vessel(from_section(Vessel, load("kvlcc2"), "vehicle"))
+    remus = from_section(Vessel, load("remus100"), "vehicle")
+    params = VehicleParams.from_vessel(remus)
+    assert isinstance(params, Vessel) and VehicleParams.load(REPO / "conf/vehicle/remus100.yaml") == params
+    assert {f: getattr(params, f) for f in remus.__dataclass_fields__} == vars(remus)
 
 
 def test_simulating_a_ship_described_for_identification_fails_in_one_line(study_dir, capsys):

@@ -136,7 +136,7 @@ def _physics(cfg):
             return vessel
         from auvid.vehicle.params import VehicleParams
 
-        return VehicleParams.from_config(cfg.vehicle)
+        return VehicleParams.from_vessel(vessel)
     except (ImportError, SettingsError, ValueError, KeyError, TypeError) as exc:
         warnings.warn(f"mechanistic baseline skipped: vehicle parameters unavailable ({exc})",
                       stacklevel=1)

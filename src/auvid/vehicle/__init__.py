@@ -3,8 +3,9 @@
 Modules (pure numpy, no MLflow/DVC/Hydra):
 
 * ``kinematics`` - ``Rzyx``, ``Tzyx``, ``J``, ``eta_dot`` (Fossen 2021, Ch. 2), batched.
-* ``params`` - ``VehicleParams`` from ``conf/vehicle/*.yaml``: ``mass_matrix()``,
-  ``rigid_body_mass_matrix()``, ``added_mass_matrix()``, ``coefficients()`` (named set).
+* ``vessel`` - ``Vessel``, the typed settings of ``conf/vehicle/*.yaml`` (numpy-free).
+* ``params`` - ``VehicleParams.from_vessel``, the physics of a ``fossen6dof`` vessel:
+  ``mass_matrix()``, ``rigid_body_mass_matrix()``, ``added_mass_matrix()``, ``coefficients()``.
 * ``model`` - ``FossenModel`` (paper Eq. 5, RK4), ``TERMS``/``regressors`` (the linear-in-parameters
   hydrodynamic force, for a least-squares baseline), ``coriolis``, ``restoring``, propeller.
 * ``simulator`` - ``PhysicsPlant`` (implements ``plant.Plant``, batched), ``integrate``, ``trim_state``.

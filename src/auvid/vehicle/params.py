@@ -1,17 +1,20 @@
-"""Vehicle parameters (mass properties, hydrodynamic derivatives, fins, propeller) from ``conf/vehicle/``.
+"""The Fossen 6-DOF physics of a vessel of family ``fossen6dof``: ``VehicleParams``.
 
-``VehicleParams.from_config`` reads the YAML section; the matrices of Fossen's model (paper Eq. 5) are
-built here: rigid-body mass ``M_RB`` about the body origin, added mass ``M_A``, and the named
-coefficient set of the hydrodynamic force (``auvid.vehicle.model.TERMS``).
+``VehicleParams.from_vessel`` takes the checked ``Vessel`` (``auvid.vehicle.vessel``, the one
+description of ``conf/vehicle/*.yaml``) and adds the matrices of Fossen's model (paper Eq. 5):
+rigid-body mass ``M_RB`` about the body origin, added mass ``M_A``, and the named coefficient set
+of the hydrodynamic force (``auvid.vehicle.model.TERMS``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+
+from auvid.vehicle.vessel import Vessel
 
 
 def skew(a) -> np.ndarray:
@@ -21,91 +24,44 @@ def skew(a) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class VehicleParams:
-    name: str
-    length_m: float
-    diameter_m: float
-    rho: float
-    gravity: float
-    mass_kg: float
-    buoyancy_N: float | None
-    r_g_m: tuple[float, float, float]
-    r_b_m: tuple[float, float, float]
-    inertia_kgm2: dict[str, float]
-    added_mass: dict[str, float]
-    quadratic_drag: dict[str, float]
-    speed_coupled: dict[str, float]
-    fins: dict[str, float]
-    actuators: dict[str, Any]
-    propeller: dict[str, Any]
-    cruise_speed_mps: float
-    extra: dict[str, Any] = field(default_factory=dict)
+class VehicleParams(Vessel):
+    """A ``Vessel`` of family ``fossen6dof`` with the simulator's physics; its fields are the
+    vessel's. Built with :meth:`from_vessel`; construction (and :meth:`replace`) checks it."""
+
+    def __post_init__(self) -> None:
+        if self.family != "fossen6dof":
+            raise ValueError(f"vehicle {self.name!r} has family {self.family!r}: the Fossen 6-DOF "
+                             "simulator and its baseline need a vehicle with family: fossen6dof "
+                             "and its full parameter set (conf/vehicle/remus100.yaml)")
+        self.check()
+        try:
+            np.linalg.cholesky(self.mass_matrix())
+        except np.linalg.LinAlgError:
+            raise ValueError(f"vehicle {self.name!r}: the mass matrix M_RB + M_A is not positive "
+                             "definite (check mass_kg, inertia_kgm2, r_g_m and added_mass)") from None
 
     # ---- construction -------------------------------------------------------------------------
     @classmethod
-    def from_config(cls, node) -> VehicleParams:
-        """From ``cfg.vehicle`` (DictConfig or plain mapping) of family ``fossen6dof`` (the default
-        when no ``family`` is given); unknown keys (e.g. ``family``) go to ``extra``."""
-        try:
-            from omegaconf import DictConfig, OmegaConf
-
-            if isinstance(node, DictConfig):
-                node = OmegaConf.to_container(node, resolve=True)
-        except ImportError:  # pragma: no cover - omegaconf is a dependency
-            pass
-        data = dict(node)
-        name = data.get("name", "?")
-        family = data.get("family", "fossen6dof")
-        if family != "fossen6dof":
-            raise ValueError(f"vehicle {name!r} has family {family!r}: the Fossen 6-DOF simulator "
-                             "and its baseline need a vehicle with family: fossen6dof and its full "
-                             "parameter set (conf/vehicle/remus100.yaml)")
-        unknown = [k for k in ("mass_kg", "r_g_m") if k in data and data[k] is None]
-        unknown += [f"inertia_kgm2.{k}" for k in ("Ixx", "Iyy", "Izz")
-                    if "inertia_kgm2" in data and (data["inertia_kgm2"] or {}).get(k) is None]
-        if unknown:
-            raise ValueError(f"vehicle {name!r}: mass properties unknown ({', '.join(unknown)}); "
-                             "the Fossen 6-DOF model needs mass_kg, inertia_kgm2.Ixx/Iyy/Izz and "
-                             "r_g_m: give them, or use family: maneuvering (fitted without them)")
-        known = {f for f in cls.__dataclass_fields__ if f != "extra"}
-        missing = sorted(k for k in known - set(data) if k != "buoyancy_N")
-        if missing:
-            raise ValueError(f"vehicle config {name!r}: missing key(s) {missing}")
-        kwargs = {k: data[k] for k in known if k in data}
-        kwargs.setdefault("buoyancy_N", None)
-        kwargs["r_g_m"] = tuple(float(x) for x in kwargs["r_g_m"])
-        kwargs["r_b_m"] = tuple(float(x) for x in kwargs["r_b_m"])
-        params = cls(**kwargs, extra={k: v for k, v in data.items() if k not in known})
-        params.validate()
-        return params
+    def from_vessel(cls, vessel: Vessel) -> VehicleParams:
+        """The physics of ``vessel`` (``from_section(Vessel, cfg.vehicle, "vehicle")``)."""
+        return cls(**{f.name: getattr(vessel, f.name) for f in dataclasses.fields(Vessel)})
 
     @classmethod
     def load(cls, path: str | Path) -> VehicleParams:
+        """From a ``conf/vehicle/*.yaml`` file, read as the ``vehicle`` section."""
         import yaml
 
-        return cls.from_config(yaml.safe_load(Path(path).read_text()))
+        from auvid.settings import from_section
+
+        return cls.from_vessel(from_section(Vessel, yaml.safe_load(Path(path).read_text()), "vehicle"))
 
     def replace(self, **changes) -> VehicleParams:
         """A copy with some fields (or nested dict entries, as ``{"fins": {...}}``) changed."""
-        import dataclasses
-
         merged = {}
         for key, value in changes.items():
             old = getattr(self, key)
             merged[key] = {**old, **value} if isinstance(old, dict) and isinstance(value, dict) else value
         return dataclasses.replace(self, **merged)
-
-    def validate(self) -> None:
-        for key in ("length_m", "diameter_m", "rho", "gravity", "mass_kg", "cruise_speed_mps"):
-            value = getattr(self, key)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"vehicle.{key} must be positive and finite, got {value!r}")
-        for key in ("Ixx", "Iyy", "Izz"):
-            if self.inertia_kgm2.get(key, 0) <= 0:
-                raise ValueError(f"vehicle.inertia_kgm2.{key} must be positive")
-        if not 0 < float(self.actuators["max_deg"]) <= 60:
-            raise ValueError(f"vehicle.actuators.max_deg = {self.actuators['max_deg']} (0 < max <= 60)")
-        np.linalg.cholesky(self.mass_matrix())  # raises if M is not positive definite
 
     # ---- mass properties ----------------------------------------------------------------------
     @property

@@ -3,8 +3,9 @@
 A vessel names the model family its physics-based pieces use:
 
 * ``fossen6dof`` - Fossen's 6-DOF equations with the full parameter set (mass properties, added
-  mass, damping, fins, propeller): the simulator (``VehicleParams``) and the least-squares Fossen
-  baseline (``auvid.models.baselines.fit_mechanistic``). The REMUS 100 is described this way.
+  mass, damping, fins, propeller): the simulator and the least-squares Fossen baseline
+  (``auvid.models.baselines.fit_mechanistic``), which take the vessel's physics,
+  ``auvid.vehicle.params.VehicleParams.from_vessel(vessel)``. The REMUS 100 is described this way.
 * ``maneuvering`` - a surface ship's standard manoeuvring model (Abkowitz-style polynomials in
   the prime system, ``auvid.models.maneuvering``) on the DOFs the logs have (3-DOF surge-sway-yaw
   or 4-DOF with roll), fitted by least squares in acceleration form. That fit needs no mass,
@@ -17,6 +18,7 @@ Light module: numpy-free, no torch/mlflow/optuna. Build with
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -26,6 +28,7 @@ FOSSEN_KEYS = ("diameter_m", "r_b_m", "added_mass", "quadratic_drag", "speed_cou
                "propeller")
 MANEUVERING_KEYS = ("beam_m", "draft_m", "maneuvering")
 MANEUVERING_DOFS = ("u", "v", "w", "p", "q", "r")  # a ship has u, v, (p,) r
+INERTIA = ("Ixx", "Iyy", "Izz")  # the moments of inertia a mass description gives
 
 
 @dataclass(frozen=True)
@@ -65,7 +68,7 @@ class ManeuveringSettings:
 class Vessel:
     """``conf/vehicle/<name>.yaml``. Keys of the other family are absent from a file (None here);
     ``check`` says which keys a family needs. Mass properties may be null (unknown) for the
-    ``maneuvering`` family only."""
+    ``maneuvering`` family only; given ones must be positive."""
 
     name: str
     family: Literal["fossen6dof", "maneuvering"]
@@ -93,8 +96,7 @@ class Vessel:
 
     def check(self) -> None:
         for key in ("length_m", "rho", "gravity", "cruise_speed_mps"):
-            if not getattr(self, key) > 0:
-                raise ValueError(f"{key} = {getattr(self, key)} must be positive")
+            _positive(key, getattr(self, key))
         if "max_deg" not in self.actuators or not 0 < float(self.actuators["max_deg"]) <= 60:
             raise ValueError("actuators.max_deg (the rudder limit, 0 < max <= 60 deg) is needed")
         own, other = ((FOSSEN_KEYS, MANEUVERING_KEYS) if self.family == "fossen6dof"
@@ -107,6 +109,7 @@ class Vessel:
         if lacking:
             raise ValueError(f"family {self.family} needs {', '.join(lacking)}")
         if self.family == "fossen6dof":
+            _positive("diameter_m", self.diameter_m)
             unknown = self.unknown_mass_properties()
             if unknown:
                 raise ValueError(
@@ -114,10 +117,21 @@ class Vessel:
                     "simulator and the least-squares Fossen baseline) needs mass_kg, "
                     "inertia_kgm2.Ixx/Iyy/Izz and r_g_m; give them, or describe the vessel with "
                     "family: maneuvering, whose model is fitted without mass properties")
+        inertia = self.inertia_kgm2 or {}
+        given = {"mass_kg": self.mass_kg} | {f"inertia_kgm2.{k}": inertia.get(k) for k in INERTIA}
+        for key, value in given.items():
+            if value is not None:
+                _positive(key, value)
 
     def unknown_mass_properties(self) -> list[str]:
         """The mass properties given as null (or missing from inertia_kgm2)."""
         out = [k for k in ("mass_kg", "r_g_m") if getattr(self, k) is None]
         inertia = self.inertia_kgm2 or {}
-        out += [f"inertia_kgm2.{k}" for k in ("Ixx", "Iyy", "Izz") if inertia.get(k) is None]
+        out += [f"inertia_kgm2.{k}" for k in INERTIA if inertia.get(k) is None]
         return out
+
+
+def _positive(key: str, value: float) -> None:
+    """Refuse a value that is not positive and finite, naming its key."""
+    if not (value > 0 and math.isfinite(value)):
+        raise ValueError(f"{key} = {value} must be positive and finite")
