@@ -105,6 +105,30 @@ def test_fit_same_seed_same_results_other_seed_differs(tiny):
     assert got["r"] == pytest.approx(a[1].val_rmse, rel=1e-4)
 
 
+def same_model(a, b) -> bool:
+    sa, sb = a.state_dict(), b.state_dict()
+    return sa.keys() == sb.keys() and all(torch.equal(t, sb[n]) for n, t in sa.items())
+
+
+def test_snapshots_are_the_models_shorter_trainings_keep(tiny):
+    """A snapshot after e epochs of a longer run is the model an e-epoch training keeps, weight
+    for weight; an epoch beyond the run's end gives the run's kept model; the kept model itself
+    does not change by taking snapshots."""
+    data, model, fs = tiny
+    specs = [ModelSpec("u", HP, 0), ModelSpec("q", HP | {"neurons": 4, "lr": 1e-2}, 0)]
+    long = replace(fs, epochs=4, patience=10)
+    snap = fit(specs, data, model, replace(long, snapshots=(1, 3, 9)))
+    plain = fit(specs, data, model, long)
+    for e in (1, 3):
+        short = fit(specs, data, model, replace(long, epochs=e))
+        for s, r in zip(snap, short, strict=True):
+            assert same_model(s.snapshots[e], r.model)
+    for s, p in zip(snap, plain, strict=True):
+        assert same_model(s.model, p.model) and s.val_rmse == p.val_rmse and not p.snapshots
+        assert same_model(s.snapshots[9], s.model)  # beyond the run: its kept model
+        assert not same_model(s.snapshots[1], s.model)  # training moved the weights
+
+
 def test_a_diverging_member_drops_out_and_the_others_train_on(tiny):
     data, model, fs = tiny
     model = replace(model, dropout=0.0)  # no shared dropout stream: the others are unaffected

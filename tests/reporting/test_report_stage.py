@@ -226,3 +226,36 @@ def test_the_opening_says_the_dofs_and_the_stages_that_ran(tmp_path):
     assert "a 4-DOF motion model (u v r p)" in opening
     assert "then planned a 3D route and followed it through currents" in opening
     assert "a motion model from" in study._opening(_prov(), {})[0]
+
+
+def _variance(key: str) -> pd.DataFrame:
+    """A tuning_variance.csv of two DOFs, as experiments/tuning_variance.py writes it."""
+    rows = []
+    for dof, share in (("r", 0.05), ("u", 0.61)):
+        rows.append({"dof": dof, "study_key": key, "share_config": share, "share_seed": 1 - share,
+                     "interval": f"[0.00, {share + 0.2:.2f}]", "share_config_val": 0.3,
+                     "configs": 13, "seeds": 3, "rho_trial": 0.1, "rho_full_trial": 0.2,
+                     "rho_e20": 0.4, "rho_full_e20": 1.0, "pick_trial": 0.05, "pick_e20": -0.12})
+    return pd.DataFrame(rows)
+
+
+def test_the_tuning_variance_table_is_shown_only_for_this_studys_tuning(tmp_path):
+    hpo = pd.DataFrame({"sampler": ["dbo"] * 2, "dof": ["u", "r"], "seed": [0, 0],
+                        "best_value": [0.8, 0.9], "untuned_value": [0.9, 0.9],
+                        "study": ["auvid-tune-u-dbo-s0-b712481b", "auvid-tune-r-dbo-s0-b712481b"]})
+    caption = "*Do the hyperparameters matter next to the seed?"
+
+    def report(tables):
+        return study.build(study.Inputs(tmp_path, tmp_path, tables, {}), _prov(), "t")[0] \
+            .to_markdown(tmp_path)
+
+    md = report({"sampler_hpo": hpo, "tuning_variance": _variance("b712481b")})
+    start = md.index("\n\n", md.index(caption)) + 2
+    table = md[start:md.index("\n\n", start)]
+    assert re.findall(r"^\| (\w) \|", table, re.M) == ["u", "r"]  # the paper's DOF order
+    assert "| u | 0.61 [0.00, 0.81] | 0.39 | 0.3 | 0.1 | 0.4 | +5.0% | -12.0% |" in table
+    assert "13 configurations x 3 seeds per DOF" in md
+    stale = report({"sampler_hpo": hpo, "tuning_variance": _variance("0000aaaa")})
+    assert caption not in stale
+    assert "measured on other tuning studies (key 0000aaaa; this study's: b712481b)" in stale
+    assert "experiments/tuning_variance.py" in report({"sampler_hpo": hpo})

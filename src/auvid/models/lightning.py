@@ -154,6 +154,26 @@ class StackModule(pl.LightningModule):
         return self.net.optimizer(self.lrs, self.weight_decays)
 
 
+class Snapshots(pl.Callback):
+    """After each one-step epoch listed in ``at`` (counted from 1): every model's kept weights so
+    far, as ``keep`` (a ``KeepBest`` listed before this callback) holds them. These are the
+    weights a training of that many epochs keeps, since nothing in an epoch depends on how many
+    follow (constant learning rates, one data-order and dropout stream): the rungs of a
+    multi-fidelity schedule from one run."""
+
+    def __init__(self, keep: KeepBest, at):
+        self.keep, self.at = keep, {int(e) for e in at}
+        self.taken: dict[int, list[dict]] = {}
+
+    def on_validation_end(self, trainer, pl_module):
+        if trainer.sanity_checking or pl_module.val_losses is None:
+            return
+        epoch = int(trainer.current_epoch) + 1
+        if epoch in self.at:
+            self.taken[epoch] = [s if s is not None else pl_module.net.member_state(m)
+                                 for m, s in enumerate(self.keep.states)]
+
+
 class EpochHook(pl.Callback):
     """After each validation (and after ``KeepBest``, listed before it): ``fn(epoch, val_losses,
     train_losses)``, per-model arrays of the epoch just ended; for progress and live logging."""

@@ -222,6 +222,9 @@ class FitSettings:
     select: Selection
     simulation: SimulationTraining
     num_threads: int
+    # one-step epochs (from 1) after which each model's kept weights are also exported
+    # (``FitResult.snapshots``): what a training of that many epochs keeps, from the same run
+    snapshots: tuple[int, ...] = ()
 
     @classmethod
     def from_train(cls, train: TrainSettings, seed: int, epochs: int | None = None,
@@ -249,6 +252,9 @@ class FitResult:
     simulation_kept: bool = False  # False: the simulation phase did not beat the one-step weights
     selection: str = "one_step"  # what chose the kept epoch (``FitSettings.select.kind``)
     diverged: bool = False  # the training loss went NaN/inf (the weights are not usable)
+    # {epochs: the model a one-step training of that many epochs keeps} for
+    # ``FitSettings.snapshots`` (a training stopped earlier: its kept model)
+    snapshots: dict[int, object] = field(default_factory=dict)
 
     @property
     def dof(self) -> str:
@@ -293,10 +299,21 @@ class Stack:
     net: object
     results: list[FitResult]
     diverged: np.ndarray
+    snapshots: dict[int, list[dict]] = field(default_factory=dict)  # {epochs: member states}
 
     def finish(self) -> list[FitResult]:
-        """The results with each model's weights (CPU, eval mode)."""
-        for r, m, bad in zip(self.results, self.net.export(), self.diverged, strict=True):
+        """The results with each model's weights (CPU, eval mode) and snapshots."""
+        final = self.net.export()
+        if self.snapshots:
+            kept = [self.net.member_state(m) for m in range(len(self.specs))]
+            for epochs, states in sorted(self.snapshots.items()):
+                for m, state in enumerate(states):
+                    self.net.load_member_state(m, state)
+                for r, snap in zip(self.results, self.net.export(), strict=True):
+                    r.snapshots[epochs] = snap
+            for m, state in enumerate(kept):
+                self.net.load_member_state(m, state)
+        for r, m, bad in zip(self.results, final, self.diverged, strict=True):
             r.model = m
             r.diverged = bool(bad) or not np.isfinite(r.val_rmse)
         return self.results
@@ -332,7 +349,13 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
     import torch
 
     from auvid.models.dtcn import DTCN
-    from auvid.models.lightning import KeepBest, OneStepLoss, StackDataModule, StackModule
+    from auvid.models.lightning import (
+        KeepBest,
+        OneStepLoss,
+        Snapshots,
+        StackDataModule,
+        StackModule,
+    )
 
     hps = [check_hparams(s.hparams, f"DOF {s.dof}") for s in specs]
     dofs = [s.dof for s in specs]
@@ -353,8 +376,12 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
     dm = StackDataModule((data.x_fit, data.y_fit[:, cols]), es, settings.batch_size,
                          settings.seed, es_batch_size=1024 if val_loss is None else 256)
     keep = KeepBest(len(specs), settings.patience)
-    wall, epochs = _run(module, dm, settings.epochs, keep, _phase(on_epoch, "one_step", 0))
+    snaps = Snapshots(keep, settings.snapshots) if settings.snapshots else None
+    wall, epochs = _run(module, dm, settings.epochs, keep, _phase(on_epoch, "one_step", 0), snaps)
     keep.restore(module.net)
+    taken = dict(snaps.taken) if snaps else {}
+    for e in settings.snapshots:  # beyond the epochs run (or stopped early): the kept weights
+        taken.setdefault(int(e), [module.net.member_state(m) for m in range(len(specs))])
     windows = len(data.x_fit) * max(epochs, 1) * len(specs)
     y_std = np.array([data.scaler.y_std[c] for c in cols])
     val_rmse = np.sqrt(keep.best) * y_std if val_loss is None else \
@@ -364,7 +391,7 @@ def fit_one_step(specs: list[ModelSpec], data: TrainingData, model: ModelSetting
                          history=[float(h[i]) for h in keep.history], wall_s=wall / len(specs),
                          windows_per_s=windows / max(wall, 1e-9), selection=select)
                for i, s in enumerate(specs)]
-    return Stack(list(specs), hps, module.net, results, module.diverged.copy())
+    return Stack(list(specs), hps, module.net, results, module.diverged.copy(), taken)
 
 
 def _rollout_selection(dofs: list[str], data: TrainingData, select: Selection):
@@ -462,9 +489,10 @@ def _phase(on_epoch: EpochCallback | None, phase: str, offset: int):
     return lambda epoch, val, train: on_epoch(EpochEvent(phase, offset + epoch, val, train))
 
 
-def _run(module, dm, epochs: int, keep, on_epoch=None) -> tuple[float, int]:
-    """Fit ``module`` for up to ``epochs`` with ``keep`` watching (and ``on_epoch(epoch, val,
-    train)`` told after it each epoch); (wall seconds, epochs run)."""
+def _run(module, dm, epochs: int, keep, on_epoch=None, snapshots=None) -> tuple[float, int]:
+    """Fit ``module`` for up to ``epochs`` with ``keep`` watching (then ``snapshots``, a
+    ``Snapshots``, and ``on_epoch(epoch, val, train)`` told after it each epoch); (wall seconds,
+    epochs run)."""
     import lightning.pytorch as pl
 
     from auvid.models.lightning import EpochHook
@@ -476,7 +504,8 @@ def _run(module, dm, epochs: int, keep, on_epoch=None) -> tuple[float, int]:
     warnings.filterwarnings("ignore", message=".*is an instance of.*Batches.*")
     warnings.filterwarnings("ignore", message=".*LeafSpec.*")  # lightning 2.6 on torch 2.13
     trainer = pl.Trainer(max_epochs=epochs, accelerator="auto", devices=1, logger=False,
-                         callbacks=[keep] + ([EpochHook(on_epoch)] if on_epoch else []),
+                         callbacks=[keep] + ([snapshots] if snapshots else [])
+                         + ([EpochHook(on_epoch)] if on_epoch else []),
                          enable_checkpointing=False,
                          enable_progress_bar=False, enable_model_summary=False,
                          num_sanity_val_steps=0, deterministic="warn")

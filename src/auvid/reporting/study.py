@@ -330,11 +330,64 @@ def _tuning(doc: Document, inputs: Inputs, max_figures: int) -> None:
         doc.table(pd.DataFrame(rows), caption="Table 5: the DBO-tuned hyperparameters beside the "
                   "paper's (another vehicle and data: compare ranges, not values)."
                   + _seed_note(t["table5_hyperparameters"]))
+    _tuning_variance(doc, inputs)
     doc.text(*_csv_link(inputs, "sampler_hpo", "sampler_hpo_summary", "sampler_hpo_ranks",
                         "tuning_curves", "train_summary", "table5_hyperparameters"))
     _figures(doc, inputs, [("tuning/hpo_convergence_*.png", "DOF {stem}: the proposals of each "
                             "sampler per trial and, right, the best objective so far: the lower "
                             "and earlier the curve ends, the better the sampler.")], max_figures)
+
+
+VARIANCE = "tuning_variance"  # experiments/tuning_variance.py
+
+
+def _study_keys(hpo: pd.DataFrame | None) -> set[str]:
+    """The tune studies' settings-and-dataset keys (the last part of each study's name)."""
+    if hpo is None or "study" not in hpo.columns:
+        return set()
+    return set(hpo["study"].astype(str).str.rsplit("-", n=1).str[-1])
+
+
+def _tuning_variance(doc: Document, inputs: Inputs) -> None:
+    """How much the hyperparameters matter next to the seed, and which training budget ranks
+    them as the final models simulate (``tuning_variance.csv``, when it is this study's)."""
+    v = inputs.tables.get(VARIANCE)
+    how = "`python experiments/tuning_variance.py` in the study folder measures it"
+    if v is None:
+        doc.text(f"How much the hyperparameters matter next to the seed is not measured here: {how}.")
+        return
+    ours = _study_keys(inputs.tables.get(cl.TABLES["hpo"][0]))
+    theirs = set(v["study_key"].astype(str)) if "study_key" in v.columns else set()
+    if ours and theirs != ours:
+        doc.text(f"`{VARIANCE}.csv` was measured on other tuning studies (key "
+                 f"{', '.join(sorted(theirs)) or 'unknown'}; this study's: "
+                 f"{', '.join(sorted(ours))}), so it is not shown: {how} again.")
+        return
+    rungs = [c[4:] for c in v.columns if c.startswith("rho_") and not c.startswith("rho_full_")]
+    full = rungs[-1]
+    v = v.set_index("dof").reindex(_order(v["dof"], paper.DOFS_TABLE_ORDER)).reset_index()
+    view = pd.DataFrame({
+        "dof": v["dof"],
+        "configuration share [95 % CI]": [f"{a:.2f} {b}" for a, b in zip(v["share_config"],
+                                                                        v["interval"], strict=True)],
+        "seed share": v["share_seed"].round(2),
+        "configuration share, validation": v["share_config_val"].round(2),
+        **{f"rho {r}": v[f"rho_{r}"].round(2) for r in rungs},
+        **{f"pick by {r}": [f"{x:+.1%}" for x in v[f"pick_{r}"]] for r in ("trial", full)
+           if f"pick_{r}" in v.columns},
+    })
+    n = f"{int(v['configs'].median())} configurations x {int(v['seeds'].median())} seeds per DOF"
+    doc.table(view, caption=(
+        f"Do the hyperparameters matter next to the seed? {n} (untuned, every tune study's best, "
+        f"random draws), each trained at the train stage's budget ({full}) without the held-out "
+        "training tests. Configuration share: the intra-class correlation of the log tuning "
+        "objective on those tests (the variance between configurations over all of it; the rest "
+        "is the seed's); the same for the free-running validation score. rho <rung>: median over "
+        "seeds of Spearman's rho between the rung's objective (trial: the tune stage's trial "
+        "budget; e<k>: k epochs on all windows) and the full-budget models' validation score. "
+        "pick by <rung>: the validation score of the configuration that rung picks, against the "
+        "untuned one's (negative: better)."))
+    doc.text(*_csv_link(inputs, VARIANCE, f"{VARIANCE}_scores"))
 
 
 def _short(v) -> str:

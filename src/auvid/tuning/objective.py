@@ -104,16 +104,22 @@ class DTCNObjective:
         return out
 
     def _score(self, results) -> list[float]:
-        o = self.objective
-        if o.kind == "one_step":
-            return [r.val_rmse for r in results]
-        ok = [i for i, r in enumerate(results) if not r.diverged]
-        values = [float("nan")] * len(results)
-        if ok:
-            free = o.kind == "free_run"
-            scores = multi_step_scores([results[i].model for i in ok], [results[i].dof for i in ok],
-                                       self.data, None if free else o.horizon, o.stride,
-                                       max_steps=o.horizon if free else None)
-            for i, s in zip(ok, scores, strict=True):
-                values[i] = float(s)
-        return values
+        return objective_values(results, self.data, self.objective)
+
+
+def objective_values(results, data, objective) -> list[float]:
+    """The tuning objective of each ``auvid.models.training.FitResult`` (NaN where the training
+    diverged): its one-step RMSE, or the multi-step / free-run score of ``multi_step_scores``."""
+    o = objective
+    if o.kind == "one_step":
+        return [r.val_rmse for r in results]
+    ok = [i for i, r in enumerate(results) if not r.diverged]
+    values = [float("nan")] * len(results)
+    if ok:
+        free = o.kind == "free_run"
+        scores = multi_step_scores([results[i].model for i in ok], [results[i].dof for i in ok],
+                                   data, None if free else o.horizon, o.stride,
+                                   max_steps=o.horizon if free else None)
+        for i, s in zip(ok, scores, strict=True):
+            values[i] = float(s)
+    return values
