@@ -28,8 +28,9 @@ def study(tiny_study, shared_mlflow):
 def test_sigkill_mid_round_then_resume_loses_and_repeats_nothing(study):
     overrides = ["tune.dofs=[u]", "tune.samplers=[dbo]", "tune.n_trials=10", "tune.heartbeat_s=1",
                  "train.seeds=[0]", study]
-    # each round sleeps 1 s: the kill lands while the second round (1 ball roller) is running
-    proc = subprocess.Popen([sys.executable, str(HERE / "tune_worker.py"), "1.0", *overrides],
+    # each round sleeps 4 s: the kill lands while the second round (1 ball roller) is running
+    # (a shorter round was missed by the polling on a loaded machine: the kill came after it)
+    proc = subprocess.Popen([sys.executable, str(HERE / "tune_worker.py"), "4.0", *overrides],
                             env=os.environ | {"PYTHONUNBUFFERED": "1"})
     cfg = compose(overrides)
     db = Path(cfg.paths.studies) / "tune.db"
