@@ -2,7 +2,7 @@
 
     python experiments/tuning_variance.py [--study DIR] [--random 0] [--seeds 0 1 2]
         [--rungs 1 2 5 10] [--dofs u v ...] [--out reports/tables/tuning_variance.csv]
-        [-- overrides]
+        [--fresh] [--tables-only] [-- overrides]
 
 In the study folder DIR (conf/, data/denoised, data/truth and the tune stage's studies) it takes
 per DOF the configurations a user would compare: the untuned one (conf/model), every tune study's
@@ -24,7 +24,8 @@ configuration's share, ``auvid.tuning.variance.icc_shares`` on the log of the fu
 objective, the same for the validation score, and per rung ``rho_<rung>``, the median over seeds
 of Spearman's rho of the rung's objective with the validation score, and ``rho_full_<rung>``, with
 the full-budget objective, and ``pick_<rung>``, the median over seeds of the validation score's
-relative change from the untuned configuration to the one the rung's objective picks) and, beside it, ``<out stem>_scores.csv`` with every score. The report
+relative change from the untuned configuration to the one the rung's objective picks) and, beside it, ``<out stem>_scores.csv`` with every score. The scores are saved after each seed, and a rerun resumes from them (``--fresh``: start over;
+``--tables-only``: the table from the seeds scored so far). The report
 shows the table when its ``study_key`` (the tune studies' settings and dataset) is the
 study's.
 """
@@ -42,6 +43,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from objective_rank import draw, validation_score  # noqa: E402
+
+DRAWS_SEED = 3
+HPARAMS = ("lr", "weight_decay", "neurons", "keys")
+
+
+def config_key(dof: str, name: str, hp) -> tuple:
+    """What identifies a configuration's rows (its hyperparameters to 12 significant digits, as
+    they come back from a CSV)."""
+    return (dof, name) + tuple(float(f"{float(hp[k]):.12g}") for k in HPARAMS)
 
 
 def configurations(t, model, handles, dof: str, n_random: int, rng) -> list[tuple[str, dict]]:
@@ -145,6 +155,8 @@ def main() -> None:
     ap.add_argument("--dofs", nargs="+", default=None)
     ap.add_argument("--out", default=None, help="default: <paths.tables>/tuning_variance.csv")
     ap.add_argument("--fresh", action="store_true", help="ignore the seeds already scored")
+    ap.add_argument("--tables-only", action="store_true",
+                    help="write the table from the seeds already scored, train nothing")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
     import pandas as pd
@@ -178,8 +190,10 @@ def main() -> None:
     _, tables = read_dataset(cfg.paths.denoised, split="validation")
     truth = read_dataset(cfg.paths.truth, split="validation")[1]
     moves = moving_dofs(truth, data.dofs)
+    # the draws of DOF i come from one stream: a run with fewer or more --random draws shares the
+    # first ones (the seed is arbitrary and fixed)
     configs = {d: configurations(t, model, handles, d, args.random,
-                                 np.random.default_rng([args.random, i]))
+                                 np.random.default_rng([DRAWS_SEED, i]))
                for i, d in enumerate(dofs)}
     items = [(d, name, hp) for d in dofs for name, hp in configs[d]]
     print(f"{len(items)} configurations ({', '.join(f'{d} {len(configs[d])}' for d in dofs)}) x "
@@ -190,15 +204,18 @@ def main() -> None:
     rows, start = [], time.perf_counter()
     if scores_path.is_file() and not args.fresh:  # resume: keep the seeds already scored
         done = pd.read_csv(scores_path)
-        names = {(d, n) for d, n, _ in items}
+        wanted = {config_key(d, n, hp) for d, n, hp in items}
         done = done[(done.study_key.astype(str) == study_key) & done.seed.isin(seeds)
-                    & np.array([(d, n) in names
-                                for d, n in zip(done.dof, done.config, strict=True)], bool)]
+                    & np.array([config_key(r.dof, r.config, r._asdict()) in wanted
+                                for r in done.itertuples()], bool)]
         kept = [s for s in seeds if len(done[done.seed == s]) == len(items) * len(rungs)]
         rows = done[done.seed.isin(kept)].to_dict("records")
         if kept:
             print(f"resuming {scores_path}: seeds {kept} already scored (--fresh to redo)")
         seeds = [s for s in seeds if s not in kept]
+    if args.tables_only:  # the table from the seeds scored so far, no training
+        print(f"--tables-only: the seeds scored so far; not run: {seeds}")
+        seeds = []
     for seed in seeds:
         fs = replace(FitSettings.from_train(train, seed, simulation=none), snapshots=snaps)
         results = fit_all([(d, hp) for d, _, hp in items], data, model, fs, t.stack)
