@@ -72,12 +72,10 @@ def configurations(t, model, handles, dof: str, n_random: int, rng) -> list[tupl
 
 def fit_all(items, data, model, settings, stack: int):
     """``fit`` of every (dof, hyperparameters) at ``settings``, stacked by GRU size."""
-    from auvid.models.training import ModelSpec, fit
+    from auvid.models.training import ModelSpec, fit, stacks_by_gru_size
 
-    order = sorted(range(len(items)), key=lambda i: (int(items[i][1]["neurons"]), i))
     out = [None] * len(items)
-    for c in range(0, len(order), stack):
-        chunk = order[c:c + stack]
+    for chunk in stacks_by_gru_size([hp for _, hp in items], stack):
         specs = [ModelSpec(items[i][0], items[i][1], settings.seed) for i in chunk]
         for i, r in zip(chunk, fit(specs, data, model, settings), strict=True):
             out[i] = r
@@ -240,15 +238,12 @@ def main() -> None:
                 rows.append({"study_key": study_key, "dof": d, "config": name, "seed": seed,
                              "rung": rung,
                              "objective": per_rung[rung][i],
-                             "validation": val if rung == full else float("nan"), **hp})
+                             "validation": val, **hp})  # the full-budget model's, every rung
         out.parent.mkdir(parents=True, exist_ok=True)
         pd.DataFrame(rows).to_csv(scores_path, index=False)  # nothing computed is lost
         print(f"seed {seed}: {len(items)} models trained and scored, "
               f"{time.perf_counter() - start:.0f} s", flush=True)
     scores = pd.DataFrame(rows)
-    # the full rung's validation score beside every rung's row of the same model
-    val = scores[scores.rung == full].set_index(["dof", "config", "seed"]).validation
-    scores["validation"] = scores.set_index(["dof", "config", "seed"]).index.map(val).to_numpy()
     table = summary(scores, rungs, full, study_key)
     out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out, index=False)

@@ -35,12 +35,14 @@ def tiny(tiny_study):
     return data, model, FitSettings.from_train(train, seed=0)
 
 
-def weights(result) -> dict[str, torch.Tensor]:
-    return result.model.state_dict()
+def same_model(a, b) -> bool:
+    sa, sb = a.state_dict(), b.state_dict()
+    return sa.keys() == sb.keys() and all(torch.equal(t, sb[n]) for n, t in sa.items())
 
 
 def same_weights(a, b) -> bool:
-    return all(torch.equal(t, weights(b)[n]) for n, t in weights(a).items())
+    """Two fit results with the same weights."""
+    return same_model(a.model, b.model)
 
 
 def test_prepare_uses_training_tests_only_and_scales_on_fit_samples(tiny_study, tiny_tables):
@@ -103,11 +105,6 @@ def test_fit_same_seed_same_results_other_seed_differs(tiny):
     got = one_step_rmse([r.model for r in a], ["u", "r"], data)
     assert got["u"] == pytest.approx(a[0].val_rmse, rel=1e-4)
     assert got["r"] == pytest.approx(a[1].val_rmse, rel=1e-4)
-
-
-def same_model(a, b) -> bool:
-    sa, sb = a.state_dict(), b.state_dict()
-    return sa.keys() == sb.keys() and all(torch.equal(t, sb[n]) for n, t in sa.items())
 
 
 def test_snapshots_are_the_models_shorter_trainings_keep(tiny):

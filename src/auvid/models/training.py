@@ -336,6 +336,13 @@ def fit(specs: list[ModelSpec], data: TrainingData, model: ModelSettings,
     return stack.finish()
 
 
+def stacks_by_gru_size(hparams: list[dict], stack: int) -> list[list[int]]:
+    """Indices of ``hparams`` in stacks of at most ``stack`` models, in order of GRU size
+    (``neurons``, then the given order): a stack pads every GRU to its largest hidden size."""
+    order = sorted(range(len(hparams)), key=lambda i: (int(hparams[i].get("neurons", 0)), i))
+    return [order[c:c + int(stack)] for c in range(0, len(order), int(stack))]
+
+
 def max_epochs(settings: FitSettings) -> int:
     """The most epochs ``fit`` can run with ``settings`` (one-step and simulation phases)."""
     sim = settings.simulation
@@ -524,5 +531,5 @@ def one_step_rmse(models: list, dofs: list[str], data: TrainingData) -> dict[str
 
 
 __all__ = ["NU", "TrainingData", "ModelSpec", "FitSettings", "FitResult", "Stack", "prepare", "fit",
-           "fit_one_step", "fit_simulation", "EpochEvent", "max_epochs",
+           "fit_one_step", "fit_simulation", "EpochEvent", "max_epochs", "stacks_by_gru_size",
            "dataset_folder", "mirrored", "model_config", "one_step_rmse"]

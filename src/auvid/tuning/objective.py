@@ -78,17 +78,15 @@ class DTCNObjective:
         """``(dof, seed, hyperparameters)`` -> (value or exception, trial facts) each."""
         from dataclasses import replace
 
-        from auvid.models.training import ModelSpec, fit
+        from auvid.models.training import ModelSpec, fit, stacks_by_gru_size
 
         out: list = [None] * len(items)
         by_seed: dict[int, list[int]] = defaultdict(list)
         for i, (_, seed, _) in enumerate(items):
             by_seed[seed].append(i)
         for seed, idx in sorted(by_seed.items()):
-            # stacked in order of GRU size: a stack pads every GRU to its largest hidden size
-            idx = sorted(idx, key=lambda i: (int(items[i][2].get("neurons", 0)), i))
-            for c in range(0, len(idx), self.stack):
-                chunk = idx[c:c + self.stack]
+            for stacked in stacks_by_gru_size([items[i][2] for i in idx], self.stack):
+                chunk = [idx[j] for j in stacked]
                 specs = [ModelSpec(items[i][0], items[i][2], seed) for i in chunk]
                 try:
                     results = fit(specs, self.data, self.model, replace(self.fit_settings, seed=seed))
