@@ -59,11 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     from auvid.settings import from_section
     from auvid.vehicle.params import VehicleParams
     from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
-    from auvid.vehicle.vessel import Vessel
 
     cfg = compose([])
     follow = from_section(FollowSettings, cfg.follow, "follow")
-    vehicle = VehicleParams.from_vessel(from_section(Vessel, cfg.vehicle, "vehicle"))
+    vehicle = VehicleParams.from_section(cfg.vehicle)
     campaign = CampaignSettings.of(from_section(ManeuversSettings, cfg.maneuvers, "maneuvers"),
                                    from_section(SimulateSettings, cfg.simulate, "simulate"))
     waypoints = read_route(Path(args.route)).waypoints if args.route else TABLE9

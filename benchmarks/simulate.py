@@ -17,7 +17,6 @@ from auvid.vehicle.campaign import run_campaign
 from auvid.vehicle.model import FossenModel
 from auvid.vehicle.params import VehicleParams
 from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
-from auvid.vehicle.vessel import Vessel
 
 
 def campaign_seconds(params, specs, settings) -> tuple[float, float]:
@@ -34,7 +33,7 @@ def main() -> None:
     parser.add_argument("--no-reference", action="store_true")
     args = parser.parse_args()
     cfg = compose(["maneuvers=paper"])  # the stage's settings, the paper's 14 tests
-    params = VehicleParams.from_vessel(from_section(Vessel, cfg.vehicle, "vehicle"))
+    params = VehicleParams.from_section(cfg.vehicle)
     maneuvers = from_section(ManeuversSettings, cfg.maneuvers, "maneuvers")
     settings = CampaignSettings.of(maneuvers, from_section(SimulateSettings, cfg.simulate, "simulate"))
     specs = maneuvers.specs()

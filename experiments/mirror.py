@@ -32,10 +32,9 @@ def main() -> None:
     from auvid.vehicle.campaign import run_campaign
     from auvid.vehicle.params import VehicleParams
     from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
-    from auvid.vehicle.vessel import Vessel
 
     cfg = compose(args.overrides)
-    params = VehicleParams.from_vessel(from_section(Vessel, cfg.vehicle, "vehicle"))
+    params = VehicleParams.from_section(cfg.vehicle)
     man = from_section(ManeuversSettings, cfg.maneuvers, "maneuvers")
     settings = CampaignSettings.of(man, from_section(SimulateSettings, cfg.simulate, "simulate"))
     specs = [s for s in man.specs() if s.split == "train" and s.kind in ("hzz", "turning")]

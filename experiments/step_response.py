@@ -27,7 +27,6 @@ def main(argv: list[str] | None = None) -> int:
     from auvid.vehicle.params import VehicleParams
     from auvid.vehicle.plant import PlantDiverged
     from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
-    from auvid.vehicle.vessel import Vessel
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", default="params.yaml")
@@ -40,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     follow = from_section(FollowSettings, cfg.follow, "follow")
     campaign = CampaignSettings.of(from_section(ManeuversSettings, cfg.maneuvers, "maneuvers"),
                                    from_section(SimulateSettings, cfg.simulate, "simulate"))
-    physics = physics_plant(VehicleParams.from_vessel(from_section(Vessel, cfg.vehicle, "vehicle")),
+    physics = physics_plant(VehicleParams.from_section(cfg.vehicle),
                             campaign, follow)
     models = from_section(PathSettings, cfg.paths, "paths").models
     learned, why = ensemble_plant(models, args.method, follow.num_threads)

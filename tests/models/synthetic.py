@@ -31,12 +31,10 @@ TESTS = [
 
 def simulate_tests(vehicle_cfg, duration_s: float = 30.0, rate_hz: float = 25.0,
                    tests=TESTS, substeps: int = 2):
-    from auvid.settings import from_section
     from auvid.vehicle.model import FossenModel
     from auvid.vehicle.params import VehicleParams
-    from auvid.vehicle.vessel import Vessel
 
-    params = VehicleParams.from_vessel(from_section(Vessel, vehicle_cfg, "vehicle"))
+    params = VehicleParams.from_section(vehicle_cfg)
     model = FossenModel(params)
     B, n = len(tests), int(duration_s * rate_hz) + 1
     dt = 1.0 / rate_hz

@@ -66,7 +66,7 @@ def test_bad_vessels_name_what_to_give(name, change, message):
 def test_the_fossen_simulator_is_the_checked_vessel_of_family_fossen6dof():
     with pytest.raises(ValueError, match=r"vehicle 'kvlcc2' has family 'maneuvering': the Fossen "
                                          r"6-DOF simulator and its baseline need .*family: fossen6dof"):
-        VehicleParams.from_vessel(from_section(Vessel, load("kvlcc2"), "vehicle"))
+        VehicleParams.from_section(load("kvlcc2"))
     remus = from_section(Vessel, load("remus100"), "vehicle")
     params = VehicleParams.from_vessel(remus)
     assert isinstance(params, Vessel) and VehicleParams.load(REPO / "conf/vehicle/remus100.yaml") == params

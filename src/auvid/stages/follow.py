@@ -29,7 +29,6 @@ from auvid.progress import say, summary
 from auvid.settings import from_section
 from auvid.vehicle.params import VehicleParams
 from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
-from auvid.vehicle.vessel import Vessel
 
 
 def run(cfg, *subcommands: str) -> None:
@@ -43,7 +42,7 @@ def run(cfg, *subcommands: str) -> None:
     if not cfg.plan.enabled:
         raise ConfigError("follow sails the planned route, but plan.enabled is false: set "
                           "follow.enabled: false too (or plan.enabled: true)")
-    vehicle = VehicleParams.from_vessel(from_section(Vessel, cfg.vehicle, "vehicle"))
+    vehicle = VehicleParams.from_section(cfg.vehicle)
     campaign = CampaignSettings.of(from_section(ManeuversSettings, cfg.maneuvers, "maneuvers"),
                                    from_section(SimulateSettings, cfg.simulate, "simulate"))
     route = read_route(paths.route)

@@ -19,7 +19,6 @@ from auvid.settings import from_section
 from auvid.vehicle.campaign import CampaignData, simulate_datasets
 from auvid.vehicle.params import VehicleParams
 from auvid.vehicle.settings import CampaignSettings, ManeuversSettings, SimulateSettings
-from auvid.vehicle.vessel import Vessel
 
 
 def run(cfg, *subcommands: str) -> None:
@@ -31,7 +30,7 @@ def run(cfg, *subcommands: str) -> None:
         switched_off(paths, sim)
         return
     # a bad config fails here, before MLflow and before any output is touched
-    params = VehicleParams.from_vessel(from_section(Vessel, cfg.vehicle, "vehicle"))
+    params = VehicleParams.from_section(cfg.vehicle)
     maneuvers = from_section(ManeuversSettings, cfg.maneuvers, "maneuvers")
     campaign = CampaignSettings.of(maneuvers, sim)
     with tracking.stage_run(cfg, "simulate", tags={"vehicle": params.name}):

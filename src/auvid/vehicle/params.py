@@ -47,13 +47,19 @@ class VehicleParams(Vessel):
         return cls(**{f.name: getattr(vessel, f.name) for f in dataclasses.fields(Vessel)})
 
     @classmethod
+    def from_section(cls, section) -> VehicleParams:
+        """The physics of a ``vehicle`` config section (``cfg.vehicle`` or a mapping), parsed and
+        checked as a ``Vessel``."""
+        from auvid.settings import from_section
+
+        return cls.from_vessel(from_section(Vessel, section, "vehicle"))
+
+    @classmethod
     def load(cls, path: str | Path) -> VehicleParams:
         """From a ``conf/vehicle/*.yaml`` file, read as the ``vehicle`` section."""
         import yaml
 
-        from auvid.settings import from_section
-
-        return cls.from_vessel(from_section(Vessel, yaml.safe_load(Path(path).read_text()), "vehicle"))
+        return cls.from_section(yaml.safe_load(Path(path).read_text()))
 
     def replace(self, **changes) -> VehicleParams:
         """A copy with some fields (or nested dict entries, as ``{"fins": {...}}``) changed."""
