@@ -36,6 +36,14 @@ from auvid.models.peers import (  # noqa: E402
 DOFS = ["u", "v", "w", "p", "q", "r"]
 
 
+def settings_of(cls, key: str, **changes):
+    """``cls`` with conf/'s ``train.<key>`` values (their one home), ``changes`` applied."""
+    from auvid.config import compose
+    from auvid.settings import from_section
+
+    return replace(from_section(cls, compose([]).train[key], f"train.{key}"), **changes)
+
+
 @pytest.fixture(scope="module")
 def data(tiny_tables, tmp_path_factory, repo_root):
     """The tiny dataset's training data, every window (7 tests of 12 s, 6-sample windows)."""
@@ -63,7 +71,7 @@ def validation(tiny_tables, data) -> Windows:
 
 @pytest.fixture(scope="module")
 def sindy(data) -> SindyPredictor:
-    return fit_sindy(data, SindySettings(), seed=0)
+    return fit_sindy(data, settings_of(SindySettings, "sindy"), seed=0)
 
 
 def rmse(pred: np.ndarray, win: Windows) -> np.ndarray:
@@ -100,7 +108,8 @@ def known_map_data() -> tuple[SimpleNamespace, dict]:
 
 def test_sindy_recovers_a_known_sparse_map_in_physical_units():
     data, true = known_map_data()
-    model = fit_sindy(data, SindySettings(threshold=0.02, alpha=1e-8), seed=None)
+    model = fit_sindy(data, settings_of(SindySettings, "sindy", threshold=0.02, alpha=1e-8),
+                      seed=None)
     assert model.controls == ["delta1"] and model.terms[:4] == ["1", "u", "r", "delta1"]
     coeffs = model.to_dict()["coefficients"]
     for dof, terms in true.items():
@@ -131,7 +140,8 @@ def test_sindy_one_step_beats_persistence_on_held_out_manoeuvres(sindy, validati
 
 @pytest.mark.parametrize("discrete_time", [True, False])
 def test_sindy_fast_predict_equals_pysindy_predict(data, validation, discrete_time):
-    model = fit_sindy(data, SindySettings(discrete_time=discrete_time), seed=0)
+    model = fit_sindy(data, settings_of(SindySettings, "sindy", discrete_time=discrete_time),
+                      seed=0)
     assert model.equations[0].startswith("u[k+1] - u[k] = " if discrete_time else "du/dt = ")
     for rows in (slice(0, 3), slice(None)):
         args = (validation.x[rows], validation.state[rows], validation.rudders[rows])
@@ -152,7 +162,7 @@ def test_sindy_json_round_trip_predicts_identically(sindy, validation, tmp_path)
     save_sindy(sindy, path)
     d = json.loads(path.read_text())
     assert d["kind"] == "sindy" and d["terms"][0] == "1" and len(d["terms"]) == 66
-    assert d["settings"] == {**SindySettings().__dict__}
+    assert d["settings"] == {**settings_of(SindySettings, "sindy").__dict__}
     assert len(d["equations"]) == 6 and d["equations"][3].startswith("p[k+1] - p[k] = ")
     assert all(isinstance(c, float) for terms in d["coefficients"].values()
                for c in terms.values())
@@ -166,15 +176,15 @@ def test_sindy_json_round_trip_predicts_identically(sindy, validation, tmp_path)
 
 
 def test_sindy_subsample_is_seeded_and_settings_are_checked(data):
-    a = fit_sindy(data, SindySettings(max_samples=500), seed=1)
-    b = fit_sindy(data, SindySettings(max_samples=500), seed=1)
-    c = fit_sindy(data, SindySettings(max_samples=500), seed=2)
+    a = fit_sindy(data, settings_of(SindySettings, "sindy", max_samples=500), seed=1)
+    b = fit_sindy(data, settings_of(SindySettings, "sindy", max_samples=500), seed=1)
+    c = fit_sindy(data, settings_of(SindySettings, "sindy", max_samples=500), seed=2)
     assert a.info["samples"] == 500 and a.info["fit_samples"] == len(data.fit_windows.x)
     np.testing.assert_array_equal(a.coef, b.coef)
     assert not np.array_equal(a.coef, c.coef)
     for bad in ({"degree": 0}, {"threshold": -1.0}, {"max_samples": 0}):
         with pytest.raises(SampleError):
-            SindySettings(**bad)
+            settings_of(SindySettings, "sindy", **bad)
 
 
 def test_sindy_runs_free_in_the_plant(sindy, data, tiny_tables):
@@ -197,7 +207,8 @@ def test_sindy_runs_free_in_the_plant(sindy, data, tiny_tables):
 
 # ---- SUBNET (deepSI) -------------------------------------------------------------------------
 
-SMALL = SubnetSettings(nx=6, hidden_nodes=24, T=15, n_its=150, batch_size=64, val_freq=50)
+SMALL = settings_of(SubnetSettings, "subnet", nx=6, hidden_nodes=24, T=15, n_its=150,
+                    batch_size=64, val_freq=50)
 
 
 @pytest.fixture(scope="module")
@@ -311,4 +322,4 @@ def test_subnet_refuses_impossible_settings(data):
     with pytest.raises(SampleError, match="lag \\+ T"):
         fit_subnet(data, replace(SMALL, T=10_000), seed=0)
     with pytest.raises(SampleError):
-        SubnetSettings(T=0)
+        replace(SMALL, T=0)

@@ -71,7 +71,7 @@ def _rms(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SindySettings:
-    """How ``fit_sindy`` fits PySINDy.
+    """How ``fit_sindy`` fits PySINDy (``conf/train/default.yaml`` ``sindy``).
 
     ``threshold``: STLSQ's threshold on the coefficients of the RMS-scaled model (a term whose
     scaled coefficient falls below it is dropped; the scaled targets and library terms are O(1)).
@@ -82,13 +82,13 @@ class SindySettings:
     ridge keeps their coefficients bounded).
     """
 
-    degree: int = 2
-    threshold: float = 0.02
-    alpha: float = 1e-3
-    max_iter: int = 20
-    max_samples: int | None = 50_000
-    discrete_time: bool = True
-    unbias: bool = False
+    degree: int
+    threshold: float
+    alpha: float
+    max_iter: int
+    max_samples: int | None
+    discrete_time: bool
+    unbias: bool
 
     def __post_init__(self):
         if self.degree < 1:
@@ -263,7 +263,7 @@ def sindy_derivatives(data, dofs: list[str]) -> np.ndarray:
     return np.stack([per_test[i][k] for i, k in zip(win.test, win.k, strict=True)])
 
 
-def fit_sindy(data, settings: SindySettings = SindySettings(), seed: int | None = None
+def fit_sindy(data, settings: SindySettings, seed: int | None = None
               ) -> SindyPredictor:
     """Fit PySINDy with control inputs to the fit samples of ``data`` (``TrainingData``); see the
     module docstring. ``seed`` draws the ``max_samples`` subset (``None``: evenly spaced)."""
@@ -338,7 +338,8 @@ def load_sindy(path: Path) -> SindyPredictor:
 
 @dataclass(frozen=True)
 class SubnetSettings:
-    """How ``fit_subnet`` builds and trains deepSI's SUBNET.
+    """How ``fit_subnet`` builds and trains deepSI's SUBNET (``conf/train/default.yaml``
+    ``subnet``).
 
     ``nx``: latent state size; ``lag``: the encoder's past (na = nb samples of y and u; ``None``:
     the model window, what the plant hands ``predict``; at most the window); ``hidden_nodes`` /
@@ -347,17 +348,17 @@ class SubnetSettings:
     segments (every ``stride``-th start) at learning rate ``lr``, validated every ``val_freq``
     iterations on the simulation of the early-stopping tails (the best is kept)."""
 
-    nx: int = 12
-    lag: int | None = None
-    hidden_nodes: int = 64
-    hidden_layers: int = 2
-    T: int = 50
-    n_its: int = 3000
-    batch_size: int = 256
-    stride: int = 1
-    val_freq: int = 100
-    lr: float = 1e-3
-    verbose: bool = False
+    nx: int
+    lag: int | None
+    hidden_nodes: int
+    hidden_layers: int
+    T: int
+    n_its: int
+    batch_size: int
+    stride: int
+    val_freq: int
+    lr: float
+    verbose: bool
 
     def __post_init__(self):
         for k in ("nx", "hidden_nodes", "hidden_layers", "T", "n_its", "batch_size", "stride",
@@ -524,7 +525,7 @@ def subnet_sequences(data, lag: int, T: int):
     return seq
 
 
-def fit_subnet(data, settings: SubnetSettings = SubnetSettings(), seed: int | None = None
+def fit_subnet(data, settings: SubnetSettings, seed: int | None = None
                ) -> SubnetPredictor:
     """Train deepSI's SUBNET on the training tests of ``data`` (see the module docstring).
 

@@ -22,7 +22,6 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
-FAMILIES = ("fossen6dof", "maneuvering")
 # keys only the Fossen 6-DOF description has / needs
 FOSSEN_KEYS = ("diameter_m", "r_b_m", "added_mass", "quadratic_drag", "speed_coupled", "fins",
                "propeller")
