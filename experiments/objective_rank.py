@@ -111,12 +111,13 @@ def main() -> None:
     from auvid.data.schema import read_dataset
     from auvid.evaluation.accuracy import moving_dofs
     from auvid.models.training import FitSettings, ModelSpec, fit, prepare
-    from auvid.tuning.matrix import tune_settings
+    from auvid.tuning.matrix import tune_job
     from auvid.tuning.objective import multi_step_scores
 
     os.chdir(args.study)
     cfg = compose(args.overrides)
-    t, model, train = tune_settings(cfg)
+    job = tune_job(cfg)
+    t, model, train = job.tune, job.model, job.train
     torch.set_num_threads(train.num_threads)
     _, tables = read_dataset(cfg.paths.denoised, split="validation")
     truth = read_dataset(cfg.paths.truth, split="validation")[1]

@@ -165,15 +165,16 @@ def main() -> None:
     from auvid.data.schema import read_dataset
     from auvid.evaluation.accuracy import moving_dofs
     from auvid.models.training import FitSettings, prepare
-    from auvid.tuning.matrix import dtcn_objective, open_studies, tune_settings
+    from auvid.tuning.matrix import dtcn_objective, open_studies, tune_job
     from auvid.tuning.objective import objective_values
 
     os.chdir(args.study)
     progress.configure(verbosity="quiet")
     cfg = compose(args.overrides)
-    t, model, train = tune_settings(cfg)
+    job = tune_job(cfg)
+    t, model, train, folder = job.tune, job.model, job.train, job.data_folder
     torch.set_num_threads(train.num_threads)
-    handles, folder = open_studies(cfg, t, model, train)
+    handles = open_studies(job)
     study_key = handles[0].study.study_name.rsplit("-", 1)[-1]  # settings and dataset (matrix)
     seeds = list(args.seeds if args.seeds is not None else train.seeds)
     dofs = [d for d in (args.dofs or t.dofs)]

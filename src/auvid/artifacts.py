@@ -80,9 +80,10 @@ def save_figure(fig, path: Path, dpi: int = 110) -> Path:
     return path
 
 
-def figure_dir(cfg, stage: str) -> Path:
-    """``<paths.figures>/<stage>``, created: it is a DVC output even when figures are switched off."""
-    folder = Path(cfg.paths.figures) / stage
+def figure_dir(paths, stage: str) -> Path:
+    """``<paths.figures>/<stage>`` (``paths``: ``auvid.config.PathSettings``), created: it is a
+    DVC output even when figures are switched off."""
+    folder = Path(paths.figures) / stage
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 

@@ -124,11 +124,15 @@ def test_the_four_dof_dataset_reads_back_with_its_dofs(tiny_study, tiny_tables):
 
 def test_tune_studies_only_the_dofs_the_data_have(tiny_study, tiny_tables):
     from auvid.config import ConfigError
-    from auvid.tuning.matrix import tune_settings
+    from auvid.tuning.matrix import tune_job
     from auvid.tuning.study import key_parts
 
     _four_dof(tiny_study, tiny_tables)
     HOLD = "tune.objective.holdout=[turn_15]"  # a training test of the tiny dataset
+    def tune_settings(cfg):
+        job = tune_job(cfg)
+        return job.tune, job.model, job.train
+
     t, model, _ = tune_settings(compose(["paths.denoised=data/four", HOLD]))
     assert t.dofs == ("u", "v", "p", "r") and model.inputs == ("u", "v", "p", "r", "phi", "delta1")
     # the 6-DOF data: every DOF, and the studies' key of the listed inputs (the same studies)

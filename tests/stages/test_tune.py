@@ -50,7 +50,7 @@ def test_studies_reach_budget_resume_idle_and_collect(study):
     _, _, again = main(0.0, [*BASE, study])  # at budget: a rerun adds nothing and changes nothing
     assert trials(again) == before
 
-    matrix.collect(cfg, t, again)
+    tune.collect(cfg, t, again)
     hpo = pd.read_csv("reports/tables/sampler_hpo.csv")
     assert len(hpo) == 8 and (hpo.trials == 4).all() and set(hpo.seed) == {0, 1}
     t5 = pd.read_csv("reports/tables/table5_hyperparameters.csv")
@@ -107,13 +107,13 @@ def test_studies_reach_budget_resume_idle_and_collect(study):
 
 def test_bad_config_is_named(tiny_study):
     with pytest.raises(ValueError, match="tune.samplers.*'nope'"):
-        matrix.tune_settings(compose(["tune.samplers=[dbo,nope]"]))
+        matrix.tune_job(compose(["tune.samplers=[dbo,nope]"]))
     with pytest.raises(ValueError, match="tune.space.lr: low=0.1 must be below high=0.01"):
-        matrix.tune_settings(compose(["tune.space.lr.low=0.1", "tune.space.lr.high=0.01"]))
+        matrix.tune_job(compose(["tune.space.lr.low=0.1", "tune.space.lr.high=0.01"]))
     with pytest.raises(ValueError, match="tune.only_dof='x'"):
-        matrix.tune_settings(compose(["tune.only_dof=x"]))
+        matrix.tune_job(compose(["tune.only_dof=x"]))
     with pytest.raises(ValueError, match="tune.objective.horizon"):
-        matrix.tune_settings(compose(["tune.objective.horizon=0"]))
+        matrix.tune_job(compose(["tune.objective.horizon=0"]))
     with pytest.raises(ConfigError, match="worker, collect"):
         tune.run(compose([]), "nonsense")
 
@@ -122,10 +122,10 @@ def test_collect_refuses_unfinished_studies(study):
     one = ["tune.dofs=[u]", "tune.samplers=[dbo]", "train.seeds=[0]", "tune.n_trials=4", study]
     main(0.0, [*one, "tune.n_trials=2"])
     cfg = compose(one)
-    t, model, train = matrix.tune_settings(cfg)
-    handles, _ = matrix.open_studies(cfg, t, model, train)  # the same studies, budget now 4
+    job = matrix.tune_job(cfg)
+    handles = matrix.open_studies(job)  # the same studies, budget now 4
     with pytest.raises(RuntimeError, match=r"below budget: dbo/u/seed 0 \(2/4\)"):
-        matrix.collect(cfg, t, handles)
+        matrix.collect(job, handles)
     assert not Path("reports/tables/sampler_hpo.csv").exists()
     assert not Path("data/tuned/hyperparameters.json").exists()
 
@@ -142,3 +142,4 @@ def test_tune_stage_with_the_dtcn_objective(study):
     assert entry["one_step_rmse"] > 0  # the trial's one-step RMSE, recorded beside its score
     hpo = pd.read_csv("reports/tables/sampler_hpo.csv")
     assert (hpo.trials == 3).all() and (hpo.failed == 0).all()
+

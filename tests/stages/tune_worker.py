@@ -8,8 +8,9 @@ import math
 import sys
 import time
 
+from auvid import tracking
 from auvid.config import compose
-from auvid.tuning.matrix import open_studies, tune_settings, tune_studies
+from auvid.tuning.matrix import open_studies, tune_job, tune_studies
 
 
 def bowl(params: dict, dof: str) -> float:
@@ -27,10 +28,11 @@ def objective(sleep_s: float):
 
 def main(sleep_s: float, overrides: list[str], worker: bool = False):
     cfg = compose(overrides)
-    t, model, train = tune_settings(cfg)
-    handles, folder = open_studies(cfg, t, model, train)
-    tune_studies(cfg, t, model, train, handles, folder, worker=worker, objective=objective(sleep_s))
-    return cfg, t, handles
+    job = tune_job(cfg)
+    handles = open_studies(job)
+    tune_studies(job, handles, log=tracking.TuningLog(cfg), worker=worker,
+                 objective=objective(sleep_s))
+    return cfg, job, handles
 
 
 if __name__ == "__main__":

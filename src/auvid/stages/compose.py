@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from auvid.config import ConfigError, conf_dir, write_params
+from auvid.config import ConfigError, PathSettings, conf_dir, write_params
 
 
 def vehicle_check(cfg) -> str | None:
@@ -18,8 +18,9 @@ def vehicle_check(cfg) -> str | None:
     ``ConfigError`` when it names a described vehicle other than the composed one; None when they
     agree or there is no dataset yet."""
     from auvid.data.schema import MANIFEST, DatasetError, read_manifest
+    from auvid.settings import from_section
 
-    manifest = Path(str(cfg.paths.raw)) / MANIFEST
+    manifest = Path(from_section(PathSettings, cfg.paths, "paths").raw) / MANIFEST
     try:
         recorded = read_manifest(manifest.parent).vehicle
     except DatasetError:  # no dataset there yet (or a placeholder): nothing to check

@@ -43,7 +43,7 @@ def run(cfg, *subcommands: str) -> None:
         thr_path = write_csv(tables / "table_denoise_thresholds.csv", study.thresholds)
         verdict_path = write_csv(tables / "table_denoise_threshold_verdict.csv", study.verdict)
         metrics_path = write_json(Path(paths.metrics) / "denoise.json", out.metrics)
-        folder = figure_dir(cfg, STAGE)
+        folder = figure_dir(paths, STAGE)
         if d.figures:
             from auvid.denoise.figures import study_figures
 

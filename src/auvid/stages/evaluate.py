@@ -24,7 +24,7 @@ def run(cfg, *subcommands) -> None:
     paths = from_section(PathSettings, cfg.paths, "paths")
     ev = evaluate(Path(paths.models), Path(paths.truth), s)
     ev.metrics["wall_s"] = time.perf_counter() - t0
-    tdir, fdir = Path(paths.tables), artifacts.figure_dir(cfg, "identification")
+    tdir, fdir = Path(paths.tables), artifacts.figure_dir(paths, "identification")
     figures = _figures(ev, fdir) if s.figures else []
     with tracking.stage_run(cfg, "evaluate", tags={"reference": ",".join(ev.references)}):
         tracking.log_config(cfg, ["evaluate"])

@@ -29,7 +29,7 @@ def run(cfg, *subcommands: str) -> None:
         plan = plan_route(settings, int(cfg.seed))
 
         # every result is computed: now write, each output atomically
-        tables, fig_dir, route_dir = Path(paths.tables), figure_dir(cfg, "planning"), Path(paths.route)
+        tables, fig_dir, route_dir = Path(paths.tables), figure_dir(paths, "planning"), Path(paths.route)
         write_csv(tables / "table8_planning.csv", plan.table8)
         write_csv(tables / "table9_waypoints.csv", plan.table9)
         with atomic_dir(route_dir) as staging:

@@ -50,7 +50,7 @@ def run(cfg, *subcommands: str) -> None:
                 for name, frame in data.raw.items():
                     frame.to_csv(staging / f"{name}.csv", index=False)
             wrote += f"; CSV copies in {paths.raw}_csv/"
-        folder = figure_dir(cfg, "simulate")
+        folder = figure_dir(paths, "simulate")
         figures = _figures(data, folder) if sim.figures else []
         tracking.log_params({"time_scale": f"{data.facts['time_scale']:.5f}",
                              "rudder_rate_deg_s": f"{data.facts['rudder_rate_deg_s']:.2f}",

@@ -1,52 +1,68 @@
-"""The tune stage's study matrix, bound to the project config: one Optuna study per (sampler,
-DOF, replicate seed) of ``tune.samplers`` x ``tune.dofs`` x ``train.seeds``, opened (or resumed)
-for the dataset the tuning reads, run to budget with the DTCN objective while a progress bar
-reports the rounds, and collected into the tables, the tuned hyperparameters and the figures.
+"""The tune stage's study matrix: one Optuna study per (sampler, DOF, replicate seed) of
+``tune.samplers`` x ``tune.dofs`` x ``train.seeds``, opened (or resumed) for the dataset the
+tuning reads, run to budget with the DTCN objective while a progress bar reports the rounds, and
+collected into the tables, the tuned hyperparameters and the figures.
 
-``tune_settings`` reads the typed settings; ``open_studies``, ``tune_studies`` and ``collect``
-open, run and collect the matrix; ``dtcn_objective`` builds the objective the trials are scored
-by; ``TuneProgress`` is what ``tune_studies`` reports with. ``auvid.tuning.study`` works on the
-studies alone (no config, no files, no MLflow); this module adds the config's paths, the
-dataset, the written files, the MLflow runs (through ``auvid.tracking``) and the progress lines.
-Heavy imports (optuna, torch, pandas, MLflow) happen inside the functions, so that importing it
-stays light.
+``tune_job`` reads the typed settings from the config (the only function here that sees it);
+``open_studies``, ``tune_studies`` and ``collect`` open, run and collect the matrix of a
+``TuneJob``; ``dtcn_objective`` builds the objective the trials are scored by; ``TuneProgress`` is
+what ``tune_studies`` reports with. ``auvid.tuning.study`` works on the studies alone (no paths,
+no files); this module adds the paths, the dataset, the written files and the progress lines. The
+MLflow runs are the stage's (``auvid.stages.tune``, through ``auvid.tracking``): ``tune_studies``
+takes the trial log, ``collect`` returns what to log. Heavy imports (optuna, torch, pandas) happen
+inside the functions, so that importing it stays light.
 """
 
 from __future__ import annotations
 
 import json
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from auvid import progress
-from auvid.config import ConfigError
+from auvid.config import ConfigError, PathSettings
 
 
-def tune_settings(cfg):
-    """(tune, model, train) typed settings, for the dataset the tuning reads: ``tune.dofs``
-    restricted to its DOFs and ``model.inputs: auto`` resolved (so that the studies' key, which
-    holds the model settings, is the same whether the inputs are listed or ``auto``)."""
+@dataclass(frozen=True)
+class TuneJob:
+    """What the study matrix works from, typed: the tune, model and train settings (``model.inputs``
+    resolved for the dataset, ``tune.dofs`` restricted to its DOFs), the paths and the study name
+    (the studies' prefix)."""
+
+    tune: Any  # auvid.tuning.settings.TuneSettings
+    model: Any  # auvid.models.settings.ModelSettings
+    train: Any  # auvid.models.settings.TrainSettings
+    paths: PathSettings
+    study_name: str
+
+    @property
+    def data_folder(self) -> Path:
+        """The dataset the tuning reads: ``paths.denoised``, or ``paths.raw`` where it is a
+        placeholder (``auvid.models.training.dataset_folder``)."""
+        from auvid.models.training import dataset_folder
+
+        return dataset_folder(Path(self.paths.denoised), Path(self.paths.raw))
+
+
+def tune_job(cfg) -> TuneJob:
+    """The ``TuneJob`` of ``cfg``, for the dataset the tuning reads: ``tune.dofs`` restricted to
+    its DOFs and ``model.inputs: auto`` resolved (so that the studies' key, which holds the model
+    settings, is the same whether the inputs are listed or ``auto``)."""
+    from auvid.data.schema import MANIFEST, read_manifest
     from auvid.models.settings import ModelSettings, TrainSettings
     from auvid.settings import from_section
     from auvid.tuning.settings import TuneSettings
 
     t = from_section(TuneSettings, cfg.tune, "tune")
     model = from_section(ModelSettings, cfg.model, "model")
-    manifest, where = _dataset_manifest(cfg)
-    present = manifest.dofs
-    return (dofs_present(t, present, where),
-            replace(model, inputs=tuple(model.inputs_for(present))),
-            from_section(TrainSettings, cfg.train, "train"))
-
-
-def _dataset_manifest(cfg):
-    """The manifest of the dataset the tuning reads, and its path."""
-    from auvid.data.schema import MANIFEST, read_manifest
-    from auvid.models.training import dataset_folder
-
-    folder = dataset_folder(Path(cfg.paths.denoised), Path(cfg.paths.raw))
-    return read_manifest(folder), f"{folder}/{MANIFEST}"
+    paths = from_section(PathSettings, cfg.paths, "paths")
+    job = TuneJob(t, model, from_section(TrainSettings, cfg.train, "train"), paths,
+                  str(cfg.study_name))
+    present = read_manifest(job.data_folder).dofs
+    return replace(job, tune=dofs_present(t, present, f"{job.data_folder}/{MANIFEST}"),
+                   model=replace(model, inputs=tuple(model.inputs_for(present))))
 
 
 def dofs_present(t, present: list[str], where: str = "the dataset"):
@@ -63,36 +79,35 @@ def dofs_present(t, present: list[str], where: str = "the dataset"):
     return replace(t, dofs=keep)
 
 
-def open_studies(cfg, t, model, train, objective_key: str | None = None):
+def open_studies(job: TuneJob, objective_key: str | None = None):
     """Open (or resume) every study of the matrix in ``paths.studies``, keyed by the settings and
-    the dataset's hash (``objective_key`` replaces that key); returns (handles, dataset folder)."""
+    the dataset's hash (``objective_key`` replaces that key); returns their handles."""
     from auvid.artifacts import dir_hash
-    from auvid.models.training import dataset_folder
     from auvid.tuning import study
 
     _quiet_optuna()
-    folder = dataset_folder(Path(cfg.paths.denoised), Path(cfg.paths.raw))
-    key = objective_key or study.config_key(study.key_parts(t, model, train, dir_hash(folder)))
-    return study.open_handles(t, train.seeds, str(cfg.study_name), key,
-                              Path(cfg.paths.studies)), folder
+    t = job.tune
+    key = objective_key or study.config_key(study.key_parts(t, job.model, job.train,
+                                                            dir_hash(job.data_folder)))
+    return study.open_handles(t, job.train.seeds, job.study_name, key, Path(job.paths.studies))
 
 
-def tune_studies(cfg, t, model, train, handles, data_folder, worker: bool = False,
-                 objective=None) -> int:
-    """Run the studies to budget; ``objective`` (tasks -> values) replaces the DTCN objective.
+def tune_studies(job: TuneJob, handles, log=None, worker: bool = False, objective=None) -> int:
+    """Run the studies to budget; ``log`` receives the studies and trials (the stage's
+    ``auvid.tracking.TuningLog``), ``objective`` (tasks -> values) replaces the DTCN objective.
     Returns the number of trials this call ran."""
-    from auvid import tracking
     from auvid.tuning import study
 
+    t = job.tune
     if not worker:
         n = study.fail_orphans(handles, t.heartbeat_s)
         if n:
             print(f"[tune] failed {n} orphaned RUNNING trial(s) of a killed run")
     if objective is None:
-        objective = dtcn_objective(t, model, train, data_folder)
-    start, log = time.perf_counter(), tracking.TuningLog(cfg)
+        objective = dtcn_objective(t, job.model, job.train, job.data_folder)
+    start = time.perf_counter()
     if not worker:  # the reference every sampler must beat, once per (DOF, seed)
-        n = study.score_untuned(handles, objective, model.default_hparams())
+        n = study.score_untuned(handles, objective, job.model.default_hparams())
         if n:
             progress.say(f"[tune] scored the untuned hyperparameters for {n} (DOF, seed) pairs in "
                          f"{progress.format_duration(time.perf_counter() - start)}")
@@ -194,10 +209,21 @@ def _quiet_optuna() -> None:
     warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
 
 
-def collect(cfg, t, handles) -> str:
-    """Tables, tuned hyperparameters and figures from the storage (no training); returns what
-    it wrote, in words."""
-    from auvid import tracking
+@dataclass
+class Collected:
+    """What ``collect`` wrote: the tables (``auvid.tuning.study.collect``'s dict), the files and
+    figures, the metrics, and a line saying so; the stage logs them to MLflow."""
+
+    tables: dict
+    files: list[Path]
+    figures: list[Path]
+    metrics: dict[str, float] = field(default_factory=dict)
+    summary: str = ""
+
+
+def collect(job: TuneJob, handles) -> Collected:
+    """Tables, tuned hyperparameters and figures from the storage (no training), written under
+    ``paths.tables``, ``paths.tuned``, ``paths.figures``/tuning and ``paths.metrics``."""
     from auvid.artifacts import save_figure, write_csv, write_json
     from auvid.models.settings import HPARAMS
     from auvid.reporting import paper
@@ -206,32 +232,28 @@ def collect(cfg, t, handles) -> str:
     from auvid.tuning.hpo import trial_rows
 
     _quiet_optuna()
+    t, paths = job.tune, job.paths
     out = study.collect(handles, t, paper.TABLE5)
-    tables, figures = Path(cfg.paths.tables), Path(cfg.paths.figures) / "tuning"
+    tables, figures = Path(paths.tables), Path(paths.figures) / "tuning"
     trials = [{"sampler": h.sampler, "dof": h.dof, "seed": h.seed, **r} for h in handles
               for r in trial_rows(h.study)]
-    with tracking.stage_run(cfg, "tune-collect", tags={"sampler": t.sampler}) as stage:
-        written = [write_csv(tables / "sampler_hpo.csv", out["studies"]),
-                   write_csv(tables / "sampler_hpo_summary.csv", out["summary"]),
-                   write_csv(tables / "sampler_hpo_ranks.csv", out["ranks"]),
-                   write_csv(tables / "tuning_curves.csv", out["curves"]),
-                   write_csv(tables / "table5_hyperparameters.csv", out["table5"]),
-                   write_json(Path(cfg.paths.tuned) / "hyperparameters.json", out["tuned"])]
-        figs = [save_figure(hpo_convergence(out["curves"], trials, d, t.objective.kind,
-                                            list(HPARAMS)), figures / f"hpo_convergence_{d}.png")
-                for d in t.dofs]
-        metrics = {f"best_median.{r['sampler']}.{r['dof']}": r["median"]
-                   for _, r in out["summary"].iterrows()}
-        metrics |= {f"mean_rank.{r['sampler']}": r["mean_rank"] for _, r in out["ranks"].iterrows()}
-        written.append(write_json(Path(cfg.paths.metrics) / "tune.json", metrics))
-        for name in ("studies", "summary", "ranks"):
-            tracking.log_table(out[name], f"sampler_hpo_{name}.csv")
-        tracking.log_files(written + figs)
-        tracking.log_metrics(metrics)
-        tracking.TuningLog(cfg).log_summary(out["curves"], stage.info.run_id)
+    written = [write_csv(tables / "sampler_hpo.csv", out["studies"]),
+               write_csv(tables / "sampler_hpo_summary.csv", out["summary"]),
+               write_csv(tables / "sampler_hpo_ranks.csv", out["ranks"]),
+               write_csv(tables / "tuning_curves.csv", out["curves"]),
+               write_csv(tables / "table5_hyperparameters.csv", out["table5"]),
+               write_json(Path(paths.tuned) / "hyperparameters.json", out["tuned"])]
+    figs = [save_figure(hpo_convergence(out["curves"], trials, d, t.objective.kind,
+                                        list(HPARAMS)), figures / f"hpo_convergence_{d}.png")
+            for d in t.dofs]
+    metrics = {f"best_median.{r['sampler']}.{r['dof']}": r["median"]
+               for _, r in out["summary"].iterrows()}
+    metrics |= {f"mean_rank.{r['sampler']}": r["mean_rank"] for _, r in out["ranks"].iterrows()}
+    written.append(write_json(Path(paths.metrics) / "tune.json", metrics))
     progress.say(out["summary"].pivot(index="dof", columns="sampler", values="median").to_string())
     if len(out["ranks"]):
         progress.say(out["ranks"].to_string(index=False))
-    return (f"{len(written)} tables/files under {tables} and {Path(cfg.paths.tuned)}, "
-            f"{len(figs)} figures under {figures}; tuned seeds: "
-            f"{sorted(json.loads(json.dumps(out['tuned'])))}")
+    return Collected(out, written, figs, metrics,
+                     f"{len(written)} tables/files under {tables} and {Path(paths.tuned)}, "
+                     f"{len(figs)} figures under {figures}; tuned seeds: "
+                     f"{sorted(json.loads(json.dumps(out['tuned'])))}")
