@@ -18,6 +18,14 @@ stack: 24
 # its time budget on 2 cores (the tune stage's wall time: benchmarks/README.md).
 epochs: 1
 window_stride: 32
+# A successive-halving schedule instead (Li et al. 2018; Optuna's SuccessiveHalvingPruner): every
+# trial trains at rungs[0]; after each rung a trial goes on only if its score is in the best
+# 1/`reduction` of the study's scores at that rung so far, and is stopped (PRUNED) otherwise.
+# Each rung is {epochs, window_stride} (null: train.epochs / train.window_stride), so a last rung
+# {epochs: null, window_stride: null} is the final training's budget. [] : the single rung
+# `epochs` / `window_stride` above. conf/tune/halving.yaml is a preset; its cost: docs/experiments.md.
+rungs: []
+reduction: 4
 # What a trial is scored by (never the validation manoeuvres): free_run = RMSE of the DOF's model
 # fed back its own predictions (the other inputs from the data) over whole held-out training tests
 # (at most `horizon` steps), which the trials are trained without, / RMSE of holding the first

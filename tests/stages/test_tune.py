@@ -143,3 +143,26 @@ def test_tune_stage_with_the_dtcn_objective(study):
     hpo = pd.read_csv("reports/tables/sampler_hpo.csv")
     assert (hpo.trials == 3).all() and (hpo.failed == 0).all()
 
+
+def test_tune_stage_with_a_successive_halving_schedule(study):
+    """Three rungs on the tiny study: the tables compare samplers on the last rung's scores with
+    the proxy rungs and the budget beside them; MLflow has each trial's rung scores."""
+    cfg = compose([*TINY, "train.seeds=[0]", "tune.dofs=[u]", "tune.samplers=[dbo,random]",
+                   "tune.n_trials=8", "tune.objective.holdout=[]",
+                   "tune.rungs=[{epochs:1,window_stride:32},{epochs:1,window_stride:null},"
+                   "{epochs:null,window_stride:null}]", "tune.reduction=2", study])
+    tune.run(cfg)
+    hpo = pd.read_csv("reports/tables/sampler_hpo.csv")
+    assert (hpo.trials == 8).all() and (hpo.failed == 0).all()
+    assert ((hpo.trials_rung0 == 8) & (hpo.trials_rung1 < 8) & (hpo.trials_rung2 >= 1)).all()
+    assert (hpo.pruned + hpo.complete == 8).all() and (hpo.complete == hpo.trials_rung2).all()
+    assert (hpo.best_value == hpo.best_rung2).all()  # the last rung's best is the study's best
+    assert (hpo.budget < 8).all() and (hpo.budget >= hpo.trials_rung2).all()
+    curves = pd.read_csv("reports/tables/tuning_curves.csv")
+    assert curves.groupby(["sampler", "seed"]).budget.max().tolist() == hpo.budget.tolist()
+    tuned = json.loads(Path("data/tuned/hyperparameters.json").read_text())
+    assert tuned["0"]["u"]["value"] == hpo[hpo.sampler == "dbo"].best_value.item()
+    (run,) = runs(cfg, "tags.sampler = 'dbo' and tags.role = 'study'")
+    client = mlflow.MlflowClient()
+    assert len(client.get_metric_history(run.info.run_id, "rung0.value")) == 8
+    assert 1 <= len(client.get_metric_history(run.info.run_id, "rung2.value")) < 8

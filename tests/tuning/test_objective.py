@@ -137,3 +137,30 @@ def _objective_settings():
     from auvid.tuning.settings import ObjectiveSettings
 
     return ObjectiveSettings(kind="multi_step", horizon=10, stride=10, holdout=())
+
+
+def test_a_schedule_trains_each_rung_at_its_budget_and_completes_with_the_last(study_dir, tiny):
+    import optuna
+
+    from auvid.tuning.hpo import RUNG_VALUES
+
+    data, model, fs = tiny
+    rungs = [(data, fs), (data, replace(fs, epochs=2))]
+    specs = [("u", 0, HP | {"lr": lr}) for lr in (1e-3, 3e-3, 1e-2, 2e-3)]
+    tasks = tasks_for(study_dir, specs)
+    objective = DTCNObjective(data, model, fs, _objective_settings(), stack=24, rungs=rungs,
+                              reduction=2)
+    values = objective(tasks)
+    first = [v for v, _ in objective.score(specs, rung=0)]
+    assert [t.trial.user_attrs[RUNG_VALUES][0] for t in tasks] == first
+    on = [i for i, v in enumerate(values) if not isinstance(v, optuna.TrialPruned)]
+    stopped = [i for i in range(4) if i not in on]
+    assert on and stopped  # the first trial leads its rung and goes on; not every one does
+    # the trials that went on trained afresh at 2 epochs: their value is that training's score
+    second = [v for v, _ in objective.score([specs[i] for i in on], rung=1)]
+    assert [values[i] for i in on] == second
+    assert all(tasks[i].trial.user_attrs["epochs"] == 2 for i in on)
+    assert all(tasks[i].trial.user_attrs["epochs"] == 1 for i in stopped)
+    assert min(first[i] for i in on) == min(first)  # the best at rung 0 was promoted
+    # score() without a rung trains at the last one (the untuned reference is scored there)
+    assert [v for v, _ in objective.score([specs[i] for i in on])] == second

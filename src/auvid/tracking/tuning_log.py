@@ -21,7 +21,8 @@ class TuningLog:
 
     Each trial is logged as metrics of its study's run with ``step`` = trial number: ``value``
     (COMPLETE trials), ``best_value`` (the study's best so far) and ``duration_s``; trial
-    hyperparameters as ``param.<name>`` metrics. Metrics are buffered and written in batches (a
+    hyperparameters as ``param.<name>`` metrics, and the caller's ``extra`` metrics (the tuning's
+    score at each rung of a multi-fidelity schedule, ``rung<k>.value``). Metrics are buffered and written in batches (a
     nested run per trial would be several store round trips each, for thousands of trials per
     study matrix): every ``FLUSH_EVERY`` metrics of a run, and every ``FLUSH_S`` seconds, so that
     the MLflow UI shows a running tuning as it goes.
@@ -83,7 +84,8 @@ class TuningLog:
             self._best[run_id] = min(done, default=math.inf)
         return run_id
 
-    def trial(self, handle, frozen) -> None:
+    def trial(self, handle, frozen, extra: dict[str, float] | None = None) -> None:
+        """Log ``frozen`` (an Optuna trial just told) and the ``extra`` metrics of it."""
         import math
 
         from mlflow.entities import Metric
@@ -101,6 +103,9 @@ class TuningLog:
                                              - frozen.datetime_start).total_seconds(), now, n))
         for k, v in frozen.params.items():
             out.append(Metric(f"param.{k}", float(v), now, n))
+        for k, v in (extra or {}).items():
+            if v is not None and math.isfinite(v):
+                out.append(Metric(k, float(v), now, n))
         if len(out) >= self.FLUSH_EVERY:
             self._flush(run_id)
         if time.monotonic() - self._flushed >= self.FLUSH_S:

@@ -25,6 +25,8 @@ from auvid.tuning.settings import SAMPLERS  # noqa: F401 (re-exported)
 
 COUNTED = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
 OVER_BUDGET = "over_budget"  # user attr of a trial a racing worker created past the budget
+RUNG_VALUES = "rung_values"  # user attr: a scheduled trial's score at each rung it trained at
+STOPPED_AT = "stopped_at"  # user attr: the rung after which the schedule stopped it (PRUNED)
 
 
 def search_space(space: dict) -> dict[str, BaseDistribution]:
@@ -53,7 +55,10 @@ def make_sampler(name: str, seed: int, n_trials: int, population: int = 4,
                           search_space=space, **VARIANTS[name])
     makers: dict[str, Callable[[], optuna.samplers.BaseSampler]] = {
         "tpe": lambda: s.TPESampler(seed=seed),
-        "cmaes": lambda: s.CmaEsSampler(seed=seed, warn_independent_sampling=False),
+        # a trial a multi-fidelity schedule stopped is told by its last rung's score (Optuna's
+        # rule for pruned trials); without one, no trial has intermediate values and it changes nothing
+        "cmaes": lambda: s.CmaEsSampler(seed=seed, warn_independent_sampling=False,
+                                        consider_pruned_trials=True),
         "random": lambda: s.RandomSampler(seed=seed),
         "gp": lambda: s.GPSampler(seed=seed),
         "qmc": lambda: s.QMCSampler(seed=seed),
@@ -117,7 +122,8 @@ def fail_running(study: optuna.Study) -> int:
 
 
 def trial_rows(study: optuna.Study) -> list[dict[str, Any]]:
-    """Every counted trial: number, state, value, params, duration (for tables and plots)."""
+    """Every counted trial: number, state, value, params, duration and, under a multi-fidelity
+    schedule, its score per rung reached (``rungs``; empty otherwise), for tables and plots."""
     rows = []
     for t in study.get_trials(deepcopy=False):
         if t.user_attrs.get(OVER_BUDGET) or t.state not in COUNTED:
@@ -125,7 +131,8 @@ def trial_rows(study: optuna.Study) -> list[dict[str, Any]]:
         dur = (t.datetime_complete - t.datetime_start).total_seconds() if (
             t.datetime_complete and t.datetime_start) else math.nan
         rows.append({"number": t.number, "state": t.state.name, "value": t.value,
-                     "params": dict(t.params), "duration_s": dur})
+                     "params": dict(t.params), "duration_s": dur,
+                     "rungs": list(t.user_attrs.get(RUNG_VALUES, []))})
     return rows
 
 

@@ -190,12 +190,28 @@ def dtcn_objective(t, model, train, data_folder):
         raise ConfigError(f"tune.objective.holdout: {unknown} are not training tests of "
                           f"{data_folder}/{MANIFEST} (training tests: {training})")
     # a trial sees every window_stride-th fit and early-stopping window (its one-step RMSE is
-    # recorded beside its score)
-    data = prepare(data_folder, model, replace(train, window_stride=t.window_stride),
-                   holdout=t.objective.holdout, es_stride=t.window_stride)
-    fit = FitSettings.from_train(train, seed=0, epochs=t.epochs,
-                                 simulation=replace(train.simulation, mode="none"))
-    return DTCNObjective(data, model, fit, t.objective, t.stack)
+    # recorded beside its score). A schedule's last rung selects its epoch on every
+    # early-stopping window, as the train stage does; each rung's windows are prepared once.
+    none = replace(train.simulation, mode="none")
+    schedule = t.schedule(train.epochs, train.window_stride)
+    windows, rungs = {}, []
+    for k, (epochs, stride) in enumerate(schedule):
+        es = 1 if t.rungs and k == len(schedule) - 1 else stride
+        if (stride, es) not in windows:
+            windows[stride, es] = prepare(data_folder, model, replace(train, window_stride=stride),
+                                          holdout=t.objective.holdout, es_stride=es)
+        rungs.append((windows[stride, es], FitSettings.from_train(train, seed=0, epochs=epochs,
+                                                                  simulation=none)))
+    return DTCNObjective(rungs[0][0], model, rungs[0][1], t.objective, t.stack,
+                         rungs=rungs if t.rungs else None, reduction=t.reduction)
+
+
+def rung_costs(t, train) -> list[float]:
+    """Each rung's training cost in final trainings (its epochs over its share of the windows,
+    against the last rung's)."""
+    sched = t.schedule(train.epochs, train.window_stride)
+    top_e, top_s = sched[-1]
+    return [(e / s) / (top_e / top_s) for e, s in sched]
 
 
 def _quiet_optuna() -> None:
@@ -233,7 +249,7 @@ def collect(job: TuneJob, handles) -> Collected:
 
     _quiet_optuna()
     t, paths = job.tune, job.paths
-    out = study.collect(handles, t, paper.TABLE5)
+    out = study.collect(handles, t, paper.TABLE5, rung_costs=rung_costs(t, job.train))
     tables, figures = Path(paths.tables), Path(paths.figures) / "tuning"
     trials = [{"sampler": h.sampler, "dof": h.dof, "seed": h.seed, **r} for h in handles
               for r in trial_rows(h.study)]

@@ -105,7 +105,8 @@ def _not_counted_before(study: optuna.Study, number: int) -> int:
 
 
 def tell_round(tasks: Sequence[Task], results: Sequence[Any], on_trial=None) -> None:
-    """Tell each study its results in trial order: a finite float completes the trial, anything
+    """Tell each study its results in trial order: a finite float completes the trial, an
+    ``optuna.TrialPruned`` prunes it (Optuna then gives it its last reported value), anything
     else (an exception, NaN) fails it with the reason in ``failed_reason``."""
     order = sorted(range(len(tasks)), key=lambda i: (tasks[i].handle.study.study_name,
                                                       tasks[i].number))
@@ -114,6 +115,8 @@ def tell_round(tasks: Sequence[Task], results: Sequence[Any], on_trial=None) -> 
         study = task.handle.study
         if isinstance(res, int | float) and math.isfinite(float(res)):
             frozen = study.tell(task.trial, float(res))
+        elif isinstance(res, optuna.TrialPruned):
+            frozen = study.tell(task.trial, state=TrialState.PRUNED)
         else:
             reason = (f"{type(res).__name__}: {res}" if isinstance(res, BaseException)
                       else f"objective returned {res!r}")

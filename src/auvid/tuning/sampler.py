@@ -20,8 +20,11 @@ OptunaHub. Design, after Optuna's own CMA-ES and NSGA-II samplers:
 * More workers than free slots: the extra trial draws another candidate for the slot with the
   fewest trials. It is a normal trial of the study (counted, best value kept by Optuna) but does
   not enter the population. Trials are never lost or duplicated: each is one Optuna trial.
-* FAIL and PRUNED trials count as the worst value (+inf when minimising): never kept as a
-  personal or global best, and they let the phase advance. A RUNNING trial orphaned by a killed
+* FAIL trials, and PRUNED trials without a reported value, count as the worst value (+inf when
+  minimising): never kept as a personal or global best, and they let the phase advance. A trial a
+  multi-fidelity schedule stopped (PRUNED with intermediate values) counts as behind every trial
+  that went further, and by its last score among those stopped at the same step
+  (``stopped_fitness``): the order Optuna's TPE gives pruned trials. A RUNNING trial orphaned by a killed
   worker blocks its phase until it is marked FAIL (Optuna's heartbeat does this; the ``auvid
   tune`` stage also fails stale trials on resume).
 * Reproducible: a candidate's random numbers come from ``(seed, generation, phase, slot,
@@ -254,9 +257,33 @@ class DBOSampler(BaseSampler):
         slots = list(dbo.phase_slots())
         primaries = [by_slot[i][0] for i in slots]
         xs = np.array([t.system_attrs[ATTR + "trial"]["x"] for t in primaries], float)
-        ys = [sign * t.value if t.state == TrialState.COMPLETE and t.value is not None else math.inf
-              for t in primaries]
-        dbo.tell(xs, ys)
+        dbo.tell(xs, [fitness(t, sign) for t in primaries])
+
+
+STOPPED_PENALTY = 1e9  # larger than any score: a stopped trial ranks behind every longer one
+
+
+def stopped_fitness(value: float, last_step: int) -> float:
+    """The fitness DBO is told for a trial stopped after reporting ``value`` at ``last_step``
+    (minimised): ``STOPPED_PENALTY / last_step + value``. It ranks behind every completed trial and
+    every trial stopped at a later step (it lost a promotion, or never reached the budget they
+    were scored at), and among trials stopped at the same step by its score, as Optuna's TPE
+    orders pruned trials (``optuna.samplers._tpe.sampler._get_pruned_trial_score``). DBO only
+    compares fitnesses (``auvid.tuning.dbo.DBO.tell``), so the penalty's size does not matter as
+    long as it exceeds every score."""
+    return STOPPED_PENALTY / max(int(last_step), 1) + float(value)
+
+
+def fitness(trial: FrozenTrial, sign: float = 1.0) -> float:
+    """What DBO is told for a finished ``trial`` (minimised; ``sign`` -1 for a maximised study):
+    its value if COMPLETE, ``stopped_fitness`` if a schedule stopped it, +inf otherwise."""
+    if trial.state == TrialState.COMPLETE and trial.value is not None:
+        return sign * trial.value
+    if trial.state == TrialState.PRUNED and trial.intermediate_values:
+        step, value = max(trial.intermediate_values.items())
+        if value is not None and math.isfinite(value):
+            return stopped_fitness(sign * value, step)
+    return math.inf
 
 
 def _single_objective(study) -> None:

@@ -48,6 +48,23 @@ class ObjectiveSettings:
 
 
 @dataclass(frozen=True)
+class RungSettings:
+    """One rung of the successive-halving schedule: a trial's training budget there, ``epochs``
+    on every ``window_stride``-th fit and early-stopping window (None: the train stage's
+    ``train.epochs`` / ``train.window_stride``, so a last rung of two Nones is the final
+    training's budget)."""
+
+    epochs: int | None
+    window_stride: int | None
+
+    def check(self) -> None:
+        for key in ("epochs", "window_stride"):
+            value = getattr(self, key)
+            if value is not None and value < 1:
+                raise SettingsValueError(f"tune.rungs: {key}={value} must be >= 1 (or null)")
+
+
+@dataclass(frozen=True)
 class TuneSettings:
     dofs: tuple[str, ...]
     samplers: tuple[str, ...]
@@ -60,6 +77,8 @@ class TuneSettings:
     epochs: int | None
     window_stride: int
     stack: int
+    rungs: tuple[RungSettings, ...]
+    reduction: int
     objective: ObjectiveSettings
     storage: str | None
     heartbeat_s: float
@@ -74,6 +93,9 @@ class TuneSettings:
             raise SettingsValueError("tune.n_trials, population, batch and stack must be >= 1")
         if self.window_stride < 1 or (self.epochs is not None and self.epochs < 1):
             raise SettingsValueError("tune.window_stride and tune.epochs must be >= 1")
+        if self.rungs and self.reduction < 2:
+            raise SettingsValueError(f"tune.reduction={self.reduction}: successive halving keeps "
+                                     "1 in `reduction` trials per rung; it must be >= 2")
         for key, allowed in (("only_dof", self.dofs), ("only_sampler", self.samplers)):
             value = getattr(self, key)
             if value is not None and value not in allowed:
@@ -84,6 +106,26 @@ class TuneSettings:
         for name, e in self.space.items():
             if not e.low < e.high:
                 raise SettingsValueError(f"tune.space.{name}: low={e.low} must be below high={e.high}")
+
+    def schedule(self, train_epochs: int, train_stride: int) -> list[tuple[int, int]]:
+        """(epochs, window_stride) per rung, lowest first: ``rungs`` with their Nones resolved
+        against the train stage's budget, or, without rungs, the single rung ``epochs`` (None:
+        ``train_epochs``) on every ``window_stride``-th window. A rung must not cost less than
+        the one below it (more epochs or as many on at least as many windows)."""
+        if not self.rungs:
+            return [(int(self.epochs if self.epochs is not None else train_epochs),
+                     int(self.window_stride))]
+        out = [(int(r.epochs if r.epochs is not None else train_epochs),
+                int(r.window_stride if r.window_stride is not None else train_stride))
+               for r in self.rungs]
+        for k in range(1, len(out)):
+            (e0, s0), (e1, s1) = out[k - 1], out[k]
+            if e1 < e0 or s1 > s0 or (e1, s1) == (e0, s0):
+                raise SettingsValueError(
+                    f"tune.rungs[{k}] (epochs {e1}, window_stride {s1}) must train more than "
+                    f"tune.rungs[{k - 1}] (epochs {e0}, window_stride {s0}): at least as many "
+                    "epochs on at least as many windows, and not the same budget")
+        return out
 
     def studies(self) -> list[tuple[str, str]]:
         """(sampler, DOF) pairs this invocation works on."""

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from auvid.models.settings import HPARAMS
+from auvid.tuning.hpo import RUNG_VALUES
 from auvid.tuning.runner import StudyHandle
 from auvid.tuning.settings import TuneSettings
 
@@ -37,7 +38,10 @@ def key_parts(tune: TuneSettings, model, train, data_hash: str) -> dict:
             "train": {k: getattr(train, k) for k in ("batch_size", "patience",
                                                      "early_stopping_fraction", "epochs", "dofs",
                                                      "envelope_margin")},
-            "data": data_hash}
+            "data": data_hash} | (
+        # a schedule changes every trial's value; without one the key stays what it was
+        {"rungs": tune.schedule(train.epochs, train.window_stride), "reduction": tune.reduction}
+        if tune.rungs else {})
 
 
 def study_name(prefix: str, sampler: str, dof: str, seed: int, key: str) -> str:
@@ -105,8 +109,9 @@ def tune(handles: list[StudyHandle], objective, tune_settings: TuneSettings, log
     from auvid.tuning.runner import run_rounds
 
     def on_trial(handle, frozen):
-        if log is not None:
-            log.trial(handle, frozen)
+        if log is not None:  # a schedule's rung scores beside the trial's value
+            rungs = frozen.user_attrs.get(RUNG_VALUES, [])
+            log.trial(handle, frozen, {f"rung{k}.value": v for k, v in enumerate(rungs)})
         if progress is not None:
             progress(handle, frozen)
 
@@ -152,12 +157,33 @@ def best_so_far(rows: list[dict]) -> list[float]:
     return out
 
 
-def collect(handles: list[StudyHandle], tune_settings: TuneSettings, paper_table5: dict) -> dict:
+def schedule_columns(trials: list[dict], rung_costs: list[float]) -> tuple[dict, list[float]]:
+    """Under a multi-fidelity schedule: a study's ``trials_rung<k>`` (trials that trained at rung
+    k), ``best_rung<k>`` (the best score there, the proxy rungs below the last) and ``budget``
+    (what the study trained, in final trainings: each rung reached costs ``rung_costs[k]``), and
+    the cumulative budget after each trial."""
+    row, spent, cumulative = {}, 0.0, []
+    for k in range(len(rung_costs)):
+        at = [r["rungs"][k] for r in trials if len(r["rungs"]) > k]
+        row[f"trials_rung{k}"] = len(at)
+        row[f"best_rung{k}"] = min(at) if at else math.nan
+    for r in trials:
+        spent += sum(rung_costs[:len(r["rungs"])])
+        cumulative.append(spent)
+    return row | {"budget": spent}, cumulative
+
+
+def collect(handles: list[StudyHandle], tune_settings: TuneSettings, paper_table5: dict,
+            rung_costs: list[float] | None = None) -> dict:
     """Tables and tuned values from the storage (no training): a dict with ``studies`` (one row
     per study), ``table5`` (the chosen sampler's best hyperparameters per DOF and seed, beside the
     paper's), ``summary`` (per sampler and DOF: median and range over seeds), ``ranks``
     (Friedman test across samplers and Wilcoxon DBO vs each), ``curves`` (best-so-far per trial)
-    and ``tuned`` ({seed: {dof: hyperparameters}}). Raises if a study is below budget."""
+    and ``tuned`` ({seed: {dof: hyperparameters}}). Raises if a study is below budget.
+
+    With ``rung_costs`` (a schedule's cost per rung, in final trainings) the best values are the
+    last rung's (only trials that completed it count) and the studies and curves get the
+    schedule's columns (``schedule_columns``)."""
     import pandas as pd
 
     from auvid.tuning.hpo import counted, trial_rows
@@ -172,14 +198,17 @@ def collect(handles: list[StudyHandle], tune_settings: TuneSettings, paper_table
         states = pd.Series([r["state"] for r in trials]).value_counts().to_dict()
         curve = best_so_far(trials)
         best = curve[-1] if curve else math.nan
+        extra, budget = (schedule_columns(trials, rung_costs) if rung_costs and len(rung_costs) > 1
+                         else ({}, None))
         rows.append({"sampler": h.sampler, "dof": h.dof, "seed": h.seed, "best_value": best,
                      "untuned_value": h.study.user_attrs.get(UNTUNED, math.nan),
                      "trials": n, "complete": states.get("COMPLETE", 0),
                      "pruned": states.get("PRUNED", 0), "failed": states.get("FAIL", 0),
                      "time_s": float(np.nansum([r["duration_s"] for r in trials])),
-                     "study": h.study.study_name})
+                     "study": h.study.study_name, **extra})
         curves += [{"sampler": h.sampler, "dof": h.dof, "seed": h.seed, "trial": i,
-                    "best_value": v} for i, v in enumerate(curve)]
+                    "best_value": v, **({} if budget is None else {"budget": budget[i]})}
+                   for i, v in enumerate(curve)]
         if h.sampler == tune_settings.sampler and math.isfinite(best):
             bp = h.study.best_params
             one_step = h.study.best_trial.user_attrs.get("one_step_rmse")
