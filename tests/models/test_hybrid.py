@@ -192,3 +192,37 @@ def test_the_plant_sails_logged_rudders_unless_told_to_saturate(fitted, data):
         plant.step(beyond)
         assert seen[-1] == pytest.approx(given)
         assert np.degrees(plant.rudder_excess[0, 0]) == pytest.approx(np.degrees(0.1))
+
+
+def test_a_three_dof_ship_gets_a_hybrid_of_its_dofs_that_sails_the_validation_tests(
+        tiny_tables, tmp_path, settings):
+    """Surge, sway and yaw only (a ship's log without roll): the backbone keeps the terms of
+    those DOFs, the hybrid has one residual per DOF, and it sails the held-out turns free."""
+    import copy
+
+    manifest, tables = copy.deepcopy(tiny_tables)
+    manifest.dofs = ["u", "v", "r"]
+    three = {n: f.drop(columns=["w", "q", "p"]) for n, f in tables.items()}
+    write_dataset(tmp_path / "three", manifest, three)
+    model, train = settings
+    data = prepare(tmp_path / "three", model, train)
+    assert data.dofs == ["u", "v", "r"] and data.inputs == ["u", "v", "r", "delta1"]
+    kept, _ = usable_terms(train.hybrid.backbone.terms, data.dofs)
+    backbone = fit_maneuvering(list(data.tables.values()), data.dofs,
+                               dataclasses.replace(train.hybrid.backbone, terms=kept), LENGTH,
+                               GRAVITY, data.dt, data.inputs)
+    fitted = fit_hybrid(data, backbone, model, FitSettings.from_train(train, 0), train.hybrid, 0)
+    assert [r.dof for r in fitted.results] == ["u", "v", "r"]
+    plant = EnsemblePlant(fitted.predictor, data.inputs, data.window, data.dt, data.envelope,
+                          data.dofs, "hybrid", saturate_rudders=False)
+    names = manifest.names("validation")
+    arrays = [freerun.test_arrays(three[n]) for n in names]
+    run = freerun.free_run(plant, [a[0] for a in arrays], [a[1] for a in arrays])
+    assert run.stop_reason == [""] * len(names), run.stop_reason
+    for (states, _), sim in zip(arrays, run.trajectories, strict=True):
+        if np.std(states[:, STATE.index("r")]) < 1e-3:  # a vertical manoeuvre: nothing to sail
+            continue
+        for d in ("v", "r"):
+            j = STATE.index(d)
+            y, y_hat = states[data.window:, j], sim[data.window:, j]
+            assert np.sqrt(np.mean((y - y_hat) ** 2)) < np.sqrt(np.mean((y - y[0]) ** 2)), d
