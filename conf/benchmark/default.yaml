@@ -12,8 +12,8 @@ seed0: 0
 budget: 3030                          # population 30 x (100 iterations + the initial population)
 population: 30                        # swarm population (capped at budget/4)
 # cmaes: CMA-ES through the cmaes library (Optuna's CmaEsSampler defaults, without Optuna's
-# per-trial overhead); Optuna's TPE costs milliseconds per trial at dim 30 and runs reduced;
-# GP (0.5-3 s per trial) runs in `paper` only.
+# per-trial overhead); Optuna's TPE runs reduced (its cost per trial at dim 30) and GP in `paper`
+# only.
 optimisers: [dbo, dbo-ordered, dbo-centroid, pso, woa, gwo, ssa, hho, rime, bwo, de, cmaes, random, tpe]
 reduced:
   tpe: {budget: 150, seeds: 3}

@@ -10,7 +10,8 @@ learned_method: dbo-dtcn     # dbo-dtcn | dtcn: the ensemble sailed as plant "le
 compare_methods: [dtcn]
 seeds: null                  # the trained seeds whose ensembles sail (null: every one of train.seeds)
 # guidance variants per plant: los = pure LOS (the paper), ilos = integral LOS (Borhaug et al. 2008).
-# The learned plant costs ~10x the physics plant per step (~1 min per six-current sweep on 2 cores).
+# The learned plant costs far more per step than the physics plant (benchmarks/README.md, path
+# following).
 guidance:
   learned: [los]             # paper profile: [los, ilos]
   physics: [los, ilos]
