@@ -259,3 +259,24 @@ def test_the_tuning_variance_table_is_shown_only_for_this_studys_tuning(tmp_path
     assert caption not in stale
     assert "measured on other tuning studies (key 0000aaaa; this study's: b712481b)" in stale
     assert "experiments/tuning_variance.py" in report({"sampler_hpo": hpo})
+
+
+def test_a_scheduled_tuning_shows_its_rungs_and_budget_per_sampler(tmp_path):
+    hpo = pd.DataFrame({"sampler": ["random", "dbo", "dbo"], "dof": ["u", "u", "r"],
+                        "seed": [0, 0, 0], "best_value": [0.8, 0.7, 0.9],
+                        "untuned_value": [0.9] * 3, "trials_rung0": [40] * 3,
+                        "trials_rung1": [12, 10, 14], "trials_rung2": [5, 4, 6],
+                        "budget": [9.5, 8.0, 10.0],
+                        "study": [f"auvid-tune-{d}-{s}-s0-k" for s, d in
+                                  (("random", "u"), ("dbo", "u"), ("dbo", "r"))]})
+
+    def report(tables):
+        return study.build(study.Inputs(tmp_path, tmp_path, tables, {}), _prov(), "t")[0] \
+            .to_markdown(tmp_path)
+
+    md = report({"sampler_hpo": hpo})
+    assert "Successive halving over 3 rungs" in md
+    assert "| dbo | 40 | 12 | 5 | 9 |" in md and "| random | 40 | 12 | 5 | 9.5 |" in md
+    assert md.index("| dbo | 40") < md.index("| random | 40")  # the report's sampler order
+    unscheduled = hpo.drop(columns=["trials_rung0", "trials_rung1", "trials_rung2", "budget"])
+    assert "Successive halving" not in report({"sampler_hpo": unscheduled})

@@ -312,6 +312,7 @@ def _tuning(doc: Document, inputs: Inputs, max_figures: int) -> None:
         doc.table(view, caption="The tuning objective of the untuned hyperparameters against the "
                   "best DBO trial, same objective and budget (negative change: tuning found better)."
                   + _seed_note(hpo))
+    _schedule(doc, hpo)
     ranks = t.get("sampler_hpo_ranks")
     if ranks is not None and not ranks.empty:
         doc.table(ranks, caption="Samplers ranked by their final best value per (DOF, seed): mean "
@@ -336,6 +337,24 @@ def _tuning(doc: Document, inputs: Inputs, max_figures: int) -> None:
     _figures(doc, inputs, [("tuning/hpo_convergence_*.png", "DOF {stem}: the proposals of each "
                             "sampler per trial and, right, the best objective so far: the lower "
                             "and earlier the curve ends, the better the sampler.")], max_figures)
+
+
+def _schedule(doc: Document, hpo: pd.DataFrame | None) -> None:
+    """Under a multi-fidelity schedule (``tune.rungs``): how many trials each rung trained and
+    what a study spent, per sampler, and that the best values are the last rung's."""
+    rungs = sorted((c for c in (hpo.columns if hpo is not None else ())
+                    if c.startswith("trials_rung")), key=lambda c: int(c.removeprefix("trials_rung")))
+    if not rungs or "budget" not in hpo.columns:
+        return
+    g = hpo.groupby("sampler", sort=False)[rungs + ["budget"]].median()
+    g = g.reindex(_order(g.index, ("dbo", "tpe", "cmaes", "random")))
+    view = g.rename(columns={c: f"trials at rung {c.removeprefix('trials_rung')}" for c in rungs}
+                    | {"budget": "budget (final trainings)"}).reset_index()
+    doc.table(view, caption=f"Successive halving over {len(rungs)} rungs (`tune.rungs`): trials per "
+              "study that trained at each rung, and what a study trained in all, in trainings of "
+              "the last rung's budget (median over each sampler's studies). The best values above "
+              "are last-rung scores, of models trained at that budget; the proxy rungs' bests are "
+              "the `best_rung<k>` columns of `sampler_hpo.csv`." + _seed_note(hpo))
 
 
 VARIANCE = "tuning_variance"  # experiments/tuning_variance.py
