@@ -562,6 +562,8 @@ tune:
   stack: 24
   epochs: 1
   window_stride: 32
+  rungs: []
+  reduction: 4
   objective:
     kind: free_run
     horizon: 100
