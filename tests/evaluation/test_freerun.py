@@ -74,3 +74,39 @@ def test_a_test_that_starts_outside_the_envelope_stops_at_once_and_the_others_ru
     assert run.stop_step[0] is not None and run.stop_step[0] > W  # it drifted out later
     np.testing.assert_allclose(run.trajectories[2][W:, 1], -1.0 + 0.1 * np.arange(1, 21 - W),
                                atol=1e-6)
+
+
+class _Spy:
+    """Holds every DOF and records the window of features it was given at each step."""
+
+    def __init__(self, dofs):
+        self.dofs, self.seen = list(dofs), []
+
+    def predict(self, x, state, rudders):
+        self.seen.append(np.array(x[:, -1]))
+        return state[:, [STATE.index(d) for d in self.dofs]]
+
+
+def test_a_model_that_takes_the_propeller_speed_sails_the_logged_one():
+    inputs, dofs = ["u", "v", "r", "delta1", "n"], ["u", "v", "r"]
+    # trained at 10-12 rps; the test slows the propeller from 12 to 8 rps, below that range
+    train = np.array([[0.5, -0.2, -0.1, -0.3, 10.0], [1.5, 0.2, 0.1, 0.3, 12.0]])
+    env = Envelope.fit(train[:, None], inputs, 0.25)
+    T = 30
+    states = np.zeros((T, 12))
+    states[:, 0] = 1.0
+    n = np.linspace(12.0, 8.0, T)
+    for saturate in (False, True):
+        spy = _Spy(dofs)
+        plant = EnsemblePlant(spy, inputs, W, 0.04, env, dofs, "spy", saturate)
+        assert plant.actuators == ("delta1", "delta2", "n")
+        actuators = np.column_stack([np.zeros(T), np.zeros(T), n])
+        run = free_run(plant, [states], [actuators])
+        assert run.stop_step == [None]  # an actuator beyond the range is flagged, not a stop
+        given = np.array([s[0, inputs.index("n")] for s in spy.seen])
+        # step k is given the logged n of sample k (saturated at 10 rps only when asked)
+        expected = n[W - 1:T - 1] if not saturate else np.maximum(n[W - 1:T - 1], 10.0)
+        np.testing.assert_allclose(given, expected)
+        # the last step is given sample T-2's n: that far below the 10 rps trained
+        np.testing.assert_allclose(run.n_excess, [10.0 - n[T - 2]])
+        np.testing.assert_allclose(run.rudder_excess_deg[0], [0.0, 0.0])

@@ -56,7 +56,7 @@ def test_split_holds_out_the_end_of_every_test_and_scaling_ignores_it():
 
 
 def test_input_checks_and_envelope():
-    with pytest.raises(SampleError, match="not state/rudder"):
+    with pytest.raises(SampleError, match="not state/actuator columns"):
         check_inputs(["u", "speed"], ["u"])
     with pytest.raises(SampleError, match="missing"):
         check_inputs(["u", "delta1"], ["u", "v"])

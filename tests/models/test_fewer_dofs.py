@@ -35,6 +35,8 @@ def test_auto_resolves_to_the_six_dof_lists_and_to_what_a_ship_has():
     assert auto_channels(FOUR) == ["u", "v"]
     assert auto_inputs(FOUR) == ["u", "v", "p", "r", "phi", "delta1"]
     assert auto_inputs(["u", "v", "r"]) == ["u", "v", "r", "delta1"]
+    # the propeller speed where the training tests vary it, last
+    assert auto_inputs(["u", "v", "r"], ["n"]) == ["u", "v", "r", "delta1", "n"]
     assert integrated_eta(NU).all()
     assert [e for e, on in zip(ETA, integrated_eta(FOUR), strict=True) if on] == \
         ["x", "y", "phi", "psi"]
@@ -69,8 +71,16 @@ def test_auto_inputs_train_the_same_six_dof_samples_and_the_dofs_of_a_four_dof_s
     np.testing.assert_array_equal(auto.y_fit, listed.y_fit)
 
     four = prepare(_four_dof(tiny_study, tiny_tables), model, train)
-    assert four.dofs == FOUR and four.inputs == ["u", "v", "p", "r", "phi", "delta1"]
-    assert four.x_fit.shape[-1] == 6 and four.envelope.names == four.inputs
+    # its propeller speed varies (20 + u rps): an input, like a rudder
+    assert four.dofs == FOUR and four.inputs == ["u", "v", "p", "r", "phi", "delta1", "n"]
+    assert four.x_fit.shape[-1] == 7 and four.envelope.names == four.inputs
+    # a propeller held at one speed tells the models nothing: not an input
+    manifest, tables = copy.deepcopy(tiny_tables)
+    manifest.dofs = FOUR
+    write_dataset(tiny_study / "data/steady", manifest,
+                  {n: f.drop(columns=["w", "q"]).assign(n=11.0) for n, f in tables.items()})
+    steady = prepare(tiny_study / "data/steady", model, train)
+    assert steady.inputs == ["u", "v", "p", "r", "phi", "delta1"]
     # a hand-written 6-DOF list on 4-DOF data names the setting, not KeyError: 'w'
     with pytest.raises(SampleError, match=r"no column\(s\) \['w', 'q'\] of model.inputs .* set "
                                           "model.inputs"):
@@ -134,7 +144,9 @@ def test_tune_studies_only_the_dofs_the_data_have(tiny_study, tiny_tables):
         return job.tune, job.model, job.train
 
     t, model, _ = tune_settings(compose(["paths.denoised=data/four", HOLD]))
-    assert t.dofs == ("u", "v", "p", "r") and model.inputs == ("u", "v", "p", "r", "phi", "delta1")
+    # the inputs the train stage resolves: the varying propeller speed too
+    assert t.dofs == ("u", "v", "p", "r") and \
+        model.inputs == ("u", "v", "p", "r", "phi", "delta1", "n")
     # the 6-DOF data: every DOF, and the studies' key of the listed inputs (the same studies)
     t6, auto, train = tune_settings(compose([HOLD]))
     _, listed, _ = tune_settings(compose([HOLD, "model.inputs=[" + ",".join(SIX) + "]"]))
@@ -201,9 +213,20 @@ def test_the_mechanistic_baseline_follows_the_vessel_family_on_four_dofs(tiny_st
     start = np.stack([frame[c].to_numpy(float) if c in frame else np.zeros(len(frame))
                       for c in ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")],
                      axis=1)[meta["window"] - 1]
+    assert plant.actuators == ("delta1", "delta2", "n")  # the logs vary the propeller speed
+    with pytest.raises(ValueError, match=r"give reset the \['n'\] too"):
+        plant.reset(start, np.array([frame["delta1"].iloc[0], 0.0]))
+    # path following commands the rudders alone: the propeller speed is held
+    with pytest.raises(ValueError, match=r"hold takes \['n'\]"):
+        plant.hold(rpm=20.0)
+    plant.hold(n=float(frame["n"].iloc[0]))
     plant.reset(start, np.array([frame["delta1"].iloc[0], 0.0]))
-    for _ in range(10):
+    held = plant.features(start[None], plant._held)[0, plant.inputs.index("n")]
+    assert held == frame["n"].iloc[0]
+    plant.reset(start, np.array([frame["delta1"].iloc[0], 0.0, frame["n"].iloc[0]]))
+    for _ in range(10):  # rudders only: the plant keeps the propeller speed it was given
         state = plant.step(np.array([frame["delta1"].iloc[0], 0.0]))
+    assert plant._held[0, 2] == frame["n"].iloc[0]
     assert np.isfinite(state).all() and state[2] == 0.0 and state[4] == 0.0
     assert abs(state[0] - start[0]) < 0.2  # surge stays near the approach speed
 

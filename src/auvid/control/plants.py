@@ -93,15 +93,23 @@ def ensemble_plant(models: str | Path, method: str, num_threads: int, seed: int 
     return plant, ""
 
 
-def learned_plant(models: str | Path, members: list[tuple], num_threads: int):
+def learned_plant(models: str | Path, members: list[tuple], num_threads: int,
+                  propeller_rps: float | None = None):
     """One batched plant for several identified ensembles (``learned_members``' entries): row
-    groups are set per sail (``predictor.set_groups``)."""
+    groups are set per sail (``predictor.set_groups``). Models that take the propeller speed n
+    as an input sail at ``propeller_rps`` (the physics plant's), the controllers commanding the
+    rudders only."""
     import torch
 
     from auvid.models.ensemble import load_ensembles
 
     torch.set_num_threads(int(num_threads))
     plant = load_ensembles(Path(models), [(m, s) for _, m, s in members])
+    if "n" in plant.actuators:
+        if propeller_rps is None:
+            raise ValueError(f"follow: the models {plant.method} take the propeller speed n as an "
+                             "input; give learned_plant the propeller_rps to sail at")
+        plant.hold(n=float(propeller_rps))
     plant.batched = True
     return plant
 

@@ -188,7 +188,7 @@ def sail(route: Route, physics, members: list[tuple], models, follow: FollowSett
         sailing = [m for m in members if gname in follow.guidance_of(m[0])]
         if not sailing:
             continue
-        plant = learned_plant(models, sailing, follow.num_threads)
+        plant = learned_plant(models, sailing, follow.num_threads, physics.model.n_rps)
         plant.predictor.set_groups(np.repeat(np.arange(len(sailing)), C))
         start = time.perf_counter()
         with _sailing(f"{len(sailing)} learned ensembles, {gname} guidance", len(sailing) * C,

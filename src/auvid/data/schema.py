@@ -57,14 +57,31 @@ def auto_channels(dofs) -> list[str]:
     return [d for d in ("u", "v", "w") if d in dofs]
 
 
-def auto_inputs(dofs) -> list[str]:
+def auto_inputs(dofs, actuators=()) -> list[str]:
     """``model.inputs: auto``: the DOFs, the attitude angles of their restoring terms (phi with
-    roll p, theta with pitch q) and the rudders that act on them (delta1 on sway/yaw, delta2 on
-    heave/pitch); for all six DOFs ``[u, v, w, p, q, r, phi, theta, delta1, delta2]``."""
+    roll p, theta with pitch q), the rudders that act on them (delta1 on sway/yaw, delta2 on
+    heave/pitch) and the optional ``actuators`` named (the propeller speed n, where the training
+    tests vary it: ``varying_actuators``); for all six DOFs and a constant propeller
+    ``[u, v, w, p, q, r, phi, theta, delta1, delta2]``."""
     present = set(dofs)
     return ([d for d in NU if d in present]
             + [a for a, d in (("phi", "p"), ("theta", "q")) if d in present]
-            + [r for r, on in (("delta1", {"v", "r"}), ("delta2", {"w", "q"})) if on & present])
+            + [r for r, on in (("delta1", {"v", "r"}), ("delta2", {"w", "q"})) if on & present]
+            + [a for a in OPTIONAL_COLUMNS if a in actuators])
+
+
+def varying_actuators(frames) -> list[str]:
+    """The optional actuator columns (the propeller speed n) that every table of ``frames`` has
+    and whose value is not the same throughout them: a constant one tells a model nothing."""
+    frames = list(frames)
+    out = []
+    for c in OPTIONAL_COLUMNS:
+        if not frames or not all(c in f.columns for f in frames):
+            continue
+        values = np.concatenate([f[c].to_numpy(dtype=float) for f in frames])
+        if values.size and np.ptp(values) > 0:
+            out.append(c)
+    return out
 
 
 def integrated_eta(dofs) -> np.ndarray:

@@ -3,8 +3,9 @@
 A free run that the plant stopped early (it left the training envelope, or went NaN) is scored
 on the simulated part only and marked ``complete = False`` with its ``stop_step`` and
 ``stop_reason``; summaries average complete runs only and count the stopped ones beside them.
-Every plant is given the logged rudders; those beyond the range a method was trained on are
-reported per run (``rudder_excess_deg``) and, only with ``saturate_rudders``, saturated there.
+Every plant is given the logged rudders (and the logged propeller speed, where its models take
+it); those beyond the range a method was trained on are reported per run (``rudder_excess_deg``,
+``n_excess_rps``) and, only with ``saturate_rudders``, saturated there.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ class Prediction:
     stop_step: int | None = None
     stop_reason: str = ""
     rudder_excess_deg: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    n_excess: float | None = None  # rps beyond the trained range; None: the model has no n input
 
 
 def moving_dofs(tables: dict, dofs: list[str]) -> dict[tuple[str, str], bool]:
@@ -66,13 +68,15 @@ def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str],
         if "free-running" in modes and method != "persistence":  # a one-step floor only
             plant = EnsemblePlant(pred, meta["inputs"], meta["window"], meta["dt"], envelope,
                                   meta["dofs"], method, saturate_rudders)
-            arrays = [test_arrays(tables[n]) for n in names]
+            arrays = [test_arrays(tables[n], plant.actuators) for n in names]
             run = free_run(plant, [a[0] for a in arrays], [a[1] for a in arrays])
             for i, n in enumerate(names):
                 p = preds[n]
                 p.free, p.stop_step, p.stop_reason = run.trajectories[i], run.stop_step[i], \
                     run.stop_reason[i]
                 p.rudder_excess_deg = run.rudder_excess_deg[i]
+                if len(plant.actuators) > 2:  # the propeller speed, an input like a rudder
+                    p.n_excess = run.n_excess[i]
         bar.update(1, note=f"{method}" + ("" if seed is None else f" s{seed}"))
     bar.close()
     return out
@@ -105,7 +109,9 @@ def accuracy_table(preds: dict, tables: dict, dofs: list[str], window: int,
                                         "moves": moves[(n, d)],
                                         "complete": p.stop_step is None,
                                         "stop_step": p.stop_step, "stop_reason": p.stop_reason,
-                                        "rudder_excess_deg": float(np.max(p.rudder_excess_deg))})
+                                        "rudder_excess_deg": float(np.max(p.rudder_excess_deg)),
+                                        **({} if p.n_excess is None
+                                           else {"n_excess_rps": float(p.n_excess)})})
     return pd.DataFrame(rows)
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -11,11 +11,12 @@ from auvid.models.features import windows_of_test
 from auvid.vehicle.plant import PlantDiverged
 
 
-def test_arrays(frame) -> tuple[np.ndarray, np.ndarray]:
-    """(T, 12) states and (T, 2) rudders of one test table."""
+def test_arrays(frame, actuators=RUDDERS) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 12) states and (T, A) logged ``actuators`` (the rudders; a plant's ``actuators`` when
+    its models also take the propeller speed) of one test table."""
     states = np.stack([column_array(frame, c) if c in frame.columns else np.zeros(len(frame))
                        for c in STATE], axis=1)
-    return states, np.stack([column_array(frame, c) for c in RUDDERS], axis=1)
+    return states, np.stack([column_array(frame, c) for c in actuators], axis=1)
 
 
 def one_step(predictor, frame, inputs, dofs, window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -32,14 +33,17 @@ class FreeRun:
     stop_step: list[int | None]  # the step at which the plant refused to go on, or None
     stop_reason: list[str]  # why ("" for a complete run)
     rudder_excess_deg: list[np.ndarray]  # (2,) largest rudder beyond the trained range [deg]
+    # largest propeller speed beyond the trained range [rps] (0 where the models do not take n)
+    n_excess: list[float] = field(default_factory=list)
 
 
 def free_run(plant, states_list: list[np.ndarray], rudders_list: list[np.ndarray]) -> FreeRun:
-    """Simulate several tests at once from their first ``window`` samples and recorded rudders.
+    """Simulate several tests at once from their first ``window`` samples and recorded rudders
+    (or all the plant's actuators, ``test_arrays(frame, plant.actuators)``).
 
     A test whose simulation leaves the plant's envelope (or goes NaN) stops there and drops out;
-    the others go on. Tests are padded to the longest with their last rudders. Rudders beyond the
-    range the plant was trained on are reported per test (and saturated where the plant does).
+    the others go on. Tests are padded to the longest with their last actuators. Actuators beyond
+    the range the plant was trained on are reported per test (and saturated where the plant does).
     """
     W = plant.window
     T = max(len(s) for s in states_list)
@@ -53,14 +57,17 @@ def free_run(plant, states_list: list[np.ndarray], rudders_list: list[np.ndarray
     hist_s = np.stack([s[:k0] for s in states_list])
     stop: list[int | None] = [None] * B
     reason = [""] * B
-    excess = [np.zeros(2) for _ in range(B)]
+    excess = [np.zeros(len(RUDDERS)) for _ in range(B)]
+    n_excess = [0.0] * B
     alive = list(range(B))  # batch row i of the plant is test alive[i]
 
     def record_excess():
-        ex = getattr(plant, "rudder_excess", None)
+        ex = getattr(plant, "actuator_excess", getattr(plant, "rudder_excess", None))
         if ex is not None and len(ex) == len(alive):
             for i, b in enumerate(alive):
-                excess[b] = np.maximum(excess[b], np.degrees(ex[i]))
+                excess[b] = np.maximum(excess[b], np.degrees(ex[i][:len(RUDDERS)]))
+                if len(ex[i]) > len(RUDDERS):  # the propeller speed, in rps
+                    n_excess[b] = max(n_excess[b], float(ex[i][len(RUDDERS)]))
 
     while alive:  # a test that starts outside the envelope stops there, the others start
         try:
@@ -88,4 +95,5 @@ def free_run(plant, states_list: list[np.ndarray], rudders_list: list[np.ndarray
             if alive:
                 plant.keep(keep)
     record_excess()
-    return FreeRun([out[b, :len(s)] for b, s in enumerate(states_list)], stop, reason, excess)
+    return FreeRun([out[b, :len(s)] for b, s in enumerate(states_list)], stop, reason, excess,
+                   n_excess)

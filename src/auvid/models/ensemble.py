@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvid.data.schema import RUDDERS, STATE, integrated_eta
+from auvid.data.schema import OPTIONAL_COLUMNS, RUDDERS, STATE, integrated_eta
 from auvid.models.features import Envelope, Scaler
 from auvid.models.store import load_dtcn  # noqa: F401 (re-exported: the loader of a DTCN folder)
 from auvid.vehicle.plant import PlantDiverged
@@ -128,7 +128,13 @@ def load_predictor(models_dir: Path, method: str, seed: int | None = None):
 
 
 class EnsemblePlant:
-    """A ``Plant`` made of one-step models: reset(state12, rudders), step(rudders) -> state12."""
+    """A ``Plant`` made of one-step models: reset(state12, rudders), step(rudders) -> state12.
+
+    The actuators it is driven by are ``actuators``: the rudders, and the propeller speed n where
+    the models take it as an input. ``rudders`` arguments are (B, 2) rudders or (B, A) actuators;
+    given rudders only, a model that takes n keeps the last n it was given (``reset`` needs it,
+    or a speed to hold: ``hold(n=...)``, as path following gives it).
+    """
 
     def __init__(self, predictor, inputs: list[str], window: int, dt: float, envelope: Envelope,
                  dofs: list[str], method: str = "model", saturate_rudders: bool = True):
@@ -140,12 +146,13 @@ class EnsemblePlant:
         self.envelope, self.dofs, self.method = envelope, list(dofs), method
         self.saturate_rudders = bool(saturate_rudders)
         self.current_ned = np.zeros(3)
-        self._cols = []  # (source, index) of each input: 0 = state, 1 = rudders
+        self.actuators = RUDDERS + tuple(a for a in OPTIONAL_COLUMNS if a in self.inputs)
+        self._cols = []  # (source, index) of each input: 0 = state, 1 = actuators
         for c in self.inputs:
-            self._cols.append((0, STATE.index(c)) if c in STATE else (1, RUDDERS.index(c)))
+            self._cols.append((0, STATE.index(c)) if c in STATE else (1, self.actuators.index(c)))
         self._rudder_cols = [i for i, (src, _) in enumerate(self._cols) if src == 1]
         self._check_cols = [i for i, (src, _) in enumerate(self._cols) if src == 0]
-        # column of each input in [state (12) | rudders (2)]: one fancy-index per step
+        # column of each input in [state (12) | actuators (A)]: one fancy-index per step
         self._feature_index = np.array([j if src == 0 else 12 + j for src, j in self._cols])
         self._check_low = np.asarray(envelope.low, dtype=float)[self._check_cols]
         self._check_high = np.asarray(envelope.high, dtype=float)[self._check_cols]
@@ -156,19 +163,56 @@ class EnsemblePlant:
         self._min_speed = getattr(predictor, "min_speed_mps", None)
         lo = dict(zip(envelope.names, np.asarray(envelope.lo_data), strict=False))
         hi = dict(zip(envelope.names, np.asarray(envelope.hi_data), strict=False))
-        # Rudders beyond the trained range are recorded (``rudder_excess``) so that callers can
-        # flag them; with ``saturate_rudders`` they are also saturated there (a controller's
+        # Actuators beyond the trained range are recorded (``actuator_excess``) so that callers
+        # can flag them; with ``saturate_rudders`` they are also saturated there (a controller's
         # plant), else given to the model as they are (a validation test sailed as logged).
-        self.rudder_low = np.array([lo.get(r, -np.inf) for r in RUDDERS])
-        self.rudder_high = np.array([hi.get(r, np.inf) for r in RUDDERS])
-        self.rudder_excess = np.zeros((0, 2))  # per batch row: largest |rudder - range| [rad]
+        self.rudder_low = np.array([lo.get(r, -np.inf) for r in self.actuators])
+        self.rudder_high = np.array([hi.get(r, np.inf) for r in self.actuators])
+        # per batch row and actuator: largest |actuator - range| (rad; rps for n)
+        self.actuator_excess = np.zeros((0, len(self.actuators)))
+        self._held = None  # the last actuators given (a model with n keeps its n)
+        self._hold = None  # (A,) actuators a reset with rudders only starts from (``hold``)
         self._state = None
         self._past = None
         self.steps = 0
         self.diverged_rows: list[int] = []  # batch rows that left the envelope (last raise)
 
+    @property
+    def rudder_excess(self) -> np.ndarray:
+        """(B, 2): the rudders' part of ``actuator_excess`` [rad]."""
+        return self.actuator_excess[:, :len(RUDDERS)]
+
+    def hold(self, **values: float) -> None:
+        """Hold the actuators other than the rudders at ``values`` (``n=...``: the propeller speed
+        [rps]) from every ``reset`` given rudders only; a controller that commands the rudders
+        alone (path following) sails a model that takes n this way."""
+        extra = self.actuators[len(RUDDERS):]
+        unknown = sorted(set(values) - set(extra))
+        missing = [a for a in extra if a not in values]
+        if unknown or missing:
+            raise ValueError(f"{self.method} plant: hold takes {list(extra)}, got {sorted(values)}")
+        self._hold = np.array([0.0] * len(RUDDERS) + [float(values[a]) for a in extra])[None]
+
     def features(self, state: np.ndarray, rudders: np.ndarray) -> np.ndarray:
         return np.concatenate([state, rudders], axis=-1)[..., self._feature_index]
+
+    def _actuators(self, given, B: int, held=None) -> np.ndarray:
+        """(B, A) actuators from ``given`` (rudders (B, 2) or actuators (B, A)); rudders only
+        complete with ``held``'s other actuators (the propeller speed a model with n keeps)."""
+        A = len(self.actuators)
+        a = np.atleast_2d(np.asarray(given, dtype=float))
+        if a.shape[-1] == A:
+            return np.broadcast_to(a, (B, A)).copy()
+        if a.shape[-1] != len(RUDDERS):
+            raise ValueError(f"{self.method} plant: actuators must be {list(RUDDERS)} or "
+                             f"{list(self.actuators)}, got {a.shape[-1]} columns")
+        if held is None:
+            raise ValueError(f"{self.method} plant: its models take {list(self.actuators)} as "
+                             f"inputs; give reset the {list(self.actuators[len(RUDDERS):])} too "
+                             "(or hold them: plant.hold)")
+        return np.concatenate([np.broadcast_to(a, (B, len(RUDDERS))),
+                               np.broadcast_to(held[:, len(RUDDERS):], (B, A - len(RUDDERS)))],
+                              axis=1)
 
     def reset(self, state: np.ndarray, rudders: np.ndarray | None = None,
               history: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -179,23 +223,27 @@ class EnsemblePlant:
         state = np.atleast_2d(state).copy()
         if state.shape[1] != 12:
             raise ValueError(f"reset: state must have 12 entries {list(STATE)}, got {state.shape}")
-        B = state.shape[0]
-        rudders = np.zeros((B, 2)) if rudders is None else \
-            np.broadcast_to(np.atleast_2d(np.asarray(rudders, dtype=float)), (B, 2)).copy()
+        B, A = state.shape[0], len(self.actuators)
+        rudders = self._actuators(np.zeros(len(RUDDERS)) if rudders is None else rudders, B,
+                                  self._hold)
         if history is None:
             f0 = self.features(state, self._clip(rudders))
             self._past = np.repeat(f0[:, None], self.window - 1, axis=1)
         else:
             hs, hr = (np.asarray(a, dtype=float) for a in history)
-            hs, hr = hs.reshape(B, -1, 12), hr.reshape(B, -1, 2)
+            hs, hr = hs.reshape(B, -1, 12), hr.reshape(B, -1, hr.shape[-1])
             if hs.shape[1] != self.window - 1:
                 raise ValueError(f"reset: history must hold window-1 = {self.window - 1} samples")
+            if self.window > 1:
+                hr = np.stack([self._actuators(hr[:, t], B, rudders) for t in range(hr.shape[1])],
+                              axis=1)
             self._past = np.stack([self.features(hs[:, t], hr[:, t])
                                    for t in range(self.window - 1)], axis=1) \
                 if self.window > 1 else np.zeros((B, 0, len(self._cols)))
         self._state = state
         self.steps = 0
-        self.rudder_excess = np.zeros((B, 2))
+        self.actuator_excess = np.zeros((B, A))
+        self._held = rudders
         self._clip(rudders)
         self._check(state, rudders)
 
@@ -203,10 +251,10 @@ class EnsemblePlant:
         """The rudders the model is given (saturated or not), their excess recorded."""
         clipped = np.clip(rudders, self.rudder_low, self.rudder_high)
         excess = np.abs(rudders - clipped)
-        if self.rudder_excess.shape == excess.shape:
-            np.maximum(self.rudder_excess, excess, out=self.rudder_excess)
+        if self.actuator_excess.shape == excess.shape:
+            np.maximum(self.actuator_excess, excess, out=self.actuator_excess)
         else:
-            self.rudder_excess = excess.copy()
+            self.actuator_excess = excess.copy()
         return clipped if self.saturate_rudders else np.asarray(rudders, dtype=float)
 
     def _check(self, state, rudders, features=None) -> None:
@@ -255,15 +303,15 @@ class EnsemblePlant:
             raise RuntimeError("EnsemblePlant.step before reset")
         state = self._state
         B = state.shape[0]
-        rud = self._clip(np.broadcast_to(np.atleast_2d(np.asarray(rudders, dtype=float)),
-                                         (B, 2)))
+        given = self._actuators(rudders, B, self._held)
+        rud = self._clip(given)
         f_now = self.features(state, rud)
         self._check(state, rud, f_now)
         self._check_speed(state)
         x = np.concatenate([self._past, f_now[:, None]], axis=1)
         nu, eta = state[:, :6], state[:, 6:]
         nu_next = nu.copy()
-        nu_next[:, self._nu_index] = self.predictor.predict(x, state, rud)
+        nu_next[:, self._nu_index] = self.predictor.predict(x, state, rud[:, :len(RUDDERS)])
         e0 = eta_dot(eta, nu, self.current_ned)
         e1 = eta_dot(eta + self.dt * e0, nu_next, self.current_ned)
         eta_next = np.where(self._eta_mask, eta + 0.5 * self.dt * (e0 + e1), eta)
@@ -272,6 +320,7 @@ class EnsemblePlant:
             self._check(new, rud)  # raises before the step is committed: callers may retry
         self._past = x[:, 1:]
         self._state = new
+        self._held = given
         self.steps += 1
         return new[0].copy() if self._single else new.copy()
 
@@ -279,7 +328,9 @@ class EnsemblePlant:
         """Go on with only these batch rows (e.g. after some of them diverged)."""
         rows = list(rows)
         self._state, self._past = self._state[rows], self._past[rows]
-        self.rudder_excess = self.rudder_excess[rows]
+        self.actuator_excess = self.actuator_excess[rows]
+        if self._held is not None:
+            self._held = self._held[rows]
         if np.ndim(self.current_ned) == 2:  # one current per row
             self.current_ned = self.current_ned[rows]
         if hasattr(self.predictor, "keep_rows"):

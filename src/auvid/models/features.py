@@ -14,10 +14,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auvid.data.schema import NU, RUDDERS, STATE, column_array
+from auvid.data.schema import NU, OPTIONAL_COLUMNS, RUDDERS, STATE, column_array
 
 TARGETS = ("increment", "next")
-INPUT_COLUMNS = STATE + RUDDERS  # what a plant can feed back: the 12-state and the two rudders
+# what a plant can feed back: the 12-state, the two rudders and the propeller speed
+INPUT_COLUMNS = STATE + RUDDERS + OPTIONAL_COLUMNS
 
 
 class SampleError(ValueError):
@@ -27,7 +28,8 @@ class SampleError(ValueError):
 def check_inputs(inputs: list[str], dofs: list[str]) -> None:
     bad = [c for c in inputs if c not in INPUT_COLUMNS]
     if bad:
-        raise SampleError(f"model.inputs: {bad} are not state/rudder columns {list(INPUT_COLUMNS)}")
+        raise SampleError(f"model.inputs: {bad} are not state/actuator columns "
+                          f"{list(INPUT_COLUMNS)}")
     missing = [d for d in dofs if d not in inputs]
     if missing:
         raise SampleError(f"model.inputs {inputs} must contain every modelled DOF (missing {missing})")

@@ -42,24 +42,39 @@ from pathlib import Path
 
 import numpy as np
 
-from auvid.data.schema import RUDDERS, STATE
+from auvid.data.schema import OPTIONAL_COLUMNS, RUDDERS, STATE
 from auvid.models.features import SampleError, early_stopping_cut, target_of
 
 SOURCE = list(STATE) + list(RUDDERS)  # the columns of [state (12) | rudders (2)]
 
 
 def split_variables(dofs: list[str], inputs: list[str]) -> tuple[list[str], list[str]]:
-    """(state, controls): the modelled DOFs and the other input columns (angles, rudders)."""
+    """(state, controls): the modelled DOFs and the other input columns (angles, rudders, the
+    propeller speed)."""
     controls = [c for c in inputs if c not in dofs]
-    bad = [c for c in [*dofs, *controls] if c not in SOURCE]
+    bad = [c for c in [*dofs, *controls] if c not in SOURCE and c not in OPTIONAL_COLUMNS]
     if bad:
-        raise SampleError(f"peer models: columns {bad} are not state/rudder columns {SOURCE}")
+        raise SampleError(f"peer models: columns {bad} are not state/actuator columns "
+                          f"{SOURCE + list(OPTIONAL_COLUMNS)}")
     return list(dofs), controls
 
 
 def _source(state: np.ndarray, rudders: np.ndarray, index: np.ndarray) -> np.ndarray:
     return np.concatenate([np.asarray(state, dtype=np.float64),
                            np.asarray(rudders, dtype=np.float64)], axis=1)[:, index]
+
+
+def _variables(x, state, rudders, names: list[str], inputs: list[str]) -> np.ndarray:
+    """(N, len(names)) the variables at step k: the state's and rudders' columns, and the other
+    actuators (the propeller speed) from the window's last step."""
+    out = np.empty((len(state), len(names)))
+    own = [i for i, c in enumerate(names) if c in SOURCE]
+    out[:, own] = _source(state, rudders, np.array([SOURCE.index(names[i]) for i in own],
+                                                   dtype=np.intp))
+    for i, c in enumerate(names):
+        if c not in SOURCE:
+            out[:, i] = np.asarray(x, dtype=np.float64)[:, -1, inputs.index(c)]
+    return out
 
 
 def _rms(a: np.ndarray) -> np.ndarray:
@@ -114,8 +129,10 @@ class SindyPredictor:
                  coef: np.ndarray, scale_in: np.ndarray, scale_out: np.ndarray,
                  discrete_time: bool, dt: float, equations: list[str] | None = None,
                  equations_scaled: list[str] | None = None, settings: dict | None = None,
-                 info: dict | None = None, sindy=None):
+                 info: dict | None = None, sindy=None, window_columns: dict | None = None):
         self.dofs, self.controls = list(dofs), list(controls)
+        # the window column of each variable that is not a state or rudder column (n)
+        self.window_columns = {str(k): int(v) for k, v in (window_columns or {}).items()}
         self.names = self.dofs + self.controls
         self.terms = list(terms)
         self.combos = np.asarray(combos, dtype=np.intp)
@@ -133,30 +150,38 @@ class SindyPredictor:
                              f"{self.coef.shape} and combinations {self.combos.shape}")
         if self.combos.size and (self.combos.min() < 0 or self.combos.max() > n):
             raise ValueError(f"SINDy model: term combinations index past the {n} variables")
-        # where each variable comes from: the state's or the rudders' columns
-        src = [SOURCE.index(c) for c in self.names]
-        self._from_state = np.array([i for i, j in enumerate(src) if j < 12], dtype=np.intp)
-        self._state_cols = np.array([j for j in src if j < 12], dtype=np.intp)
+        # where each variable comes from: the state's or the rudders' columns, or the window's
+        missing = [c for c in self.names if c not in SOURCE and c not in self.window_columns]
+        if missing:
+            raise ValueError(f"SINDy model: variables {missing} need their window_columns")
+        src = [SOURCE.index(c) if c in SOURCE else -1 for c in self.names]
+        self._from_state = np.array([i for i, j in enumerate(src) if 0 <= j < 12], dtype=np.intp)
+        self._state_cols = np.array([j for j in src if 0 <= j < 12], dtype=np.intp)
         self._from_rudders = np.array([i for i, j in enumerate(src) if j >= 12], dtype=np.intp)
         self._rudder_cols = np.array([j - 12 for j in src if j >= 12], dtype=np.intp)
+        self._from_window = np.array([i for i, j in enumerate(src) if j < 0], dtype=np.intp)
+        self._window_cols = np.array([self.window_columns[self.names[i]]
+                                      for i in self._from_window], dtype=np.intp)
         self._scale_pad = np.append(self.scale_in, 1.0)  # the constant 1 stays 1
         self._nu = np.array([STATE.index(d) for d in self.dofs], dtype=np.intp)
         self._coef_t = np.ascontiguousarray(self.coef.T)
         self._gain = self.scale_out * (self.dt if not self.discrete_time else 1.0)
 
     # -- the library -----------------------------------------------------------------------
-    def _padded(self, state: np.ndarray, rudders: np.ndarray) -> np.ndarray:
+    def _padded(self, state: np.ndarray, rudders: np.ndarray, x=None) -> np.ndarray:
         """(B, n + 1) the RMS-scaled variables [dofs | controls] at step k and a constant 1."""
         z = np.empty((len(state), len(self.names) + 1))
         z[:, self._from_state] = state[:, self._state_cols]
         z[:, self._from_rudders] = np.asarray(rudders, dtype=np.float64)[:, self._rudder_cols]
+        if self._from_window.size:  # the propeller speed, from the window's last step
+            z[:, self._from_window] = np.asarray(x, dtype=np.float64)[:, -1, self._window_cols]
         z[:, -1] = 1.0
         z /= self._scale_pad
         return z
 
-    def scaled(self, state: np.ndarray, rudders: np.ndarray) -> np.ndarray:
+    def scaled(self, state: np.ndarray, rudders: np.ndarray, x=None) -> np.ndarray:
         """(B, n) the RMS-scaled variables [dofs | controls] at step k."""
-        return self._padded(np.asarray(state, dtype=np.float64), rudders)[:, :-1]
+        return self._padded(np.asarray(state, dtype=np.float64), rudders, x)[:, :-1]
 
     def library(self, z: np.ndarray) -> np.ndarray:
         """(B, K) the library terms of scaled variables ``z`` (B, n): each term the product of
@@ -170,7 +195,7 @@ class SindyPredictor:
 
     def predict(self, x, state, rudders) -> np.ndarray:
         state = np.asarray(state, dtype=np.float64)
-        theta = self._padded(state, rudders)[:, self.combos].prod(-1)
+        theta = self._padded(state, rudders, x)[:, self.combos].prod(-1)
         return state[:, self._nu] + (theta @ self._coef_t) * self._gain
 
     def predict_library(self, x, state, rudders) -> np.ndarray:
@@ -179,7 +204,7 @@ class SindyPredictor:
             raise RuntimeError("predict_library needs the fitted pysindy model (fit_sindy); a "
                                "loaded model has only the coefficients")
         state = np.asarray(state, dtype=np.float64)
-        z = self.scaled(state, rudders)
+        z = self.scaled(state, rudders, x)
         D = len(self.dofs)
         if self.controls:
             out = self.sindy.predict(z[:, :D], u=z[:, D:])
@@ -208,7 +233,7 @@ class SindyPredictor:
                              for d, row in zip(self.dofs, phys, strict=True)},
             "equations": self.equations, "equations_scaled": self.equations_scaled,
             "settings": self.settings, "info": self.info,
-        }
+        } | ({"window_columns": self.window_columns} if self.window_columns else {})
 
     @classmethod
     def from_dict(cls, d: dict) -> SindyPredictor:
@@ -221,7 +246,7 @@ class SindyPredictor:
                    scale_in=np.asarray(d["scale_in"]), scale_out=np.asarray(d["scale_out"]),
                    discrete_time=d["discrete_time"], dt=d["dt"], equations=d.get("equations"),
                    equations_scaled=d.get("equations_scaled"), settings=d.get("settings"),
-                   info=d.get("info"))
+                   info=d.get("info"), window_columns=d.get("window_columns"))
 
 
 def _combinations(powers: np.ndarray, n: int) -> np.ndarray:
@@ -272,8 +297,7 @@ def fit_sindy(data, settings: SindySettings, seed: int | None = None
     dofs, controls = split_variables(data.dofs, data.inputs)
     names = dofs + controls
     win = data.fit_windows
-    index = np.array([SOURCE.index(c) for c in names])
-    v = _source(win.state, win.rudders, index)
+    v = _variables(win.x, win.state, win.rudders, names, data.inputs)
     if settings.discrete_time:
         target = target_of(win, "increment")  # nu_{k+1} - nu_k (model.target_smoothing applies)
     else:
@@ -311,7 +335,9 @@ def fit_sindy(data, settings: SindySettings, seed: int | None = None
     printed = io.StringIO()
     model.print(precision=4, file=printed)
     pred = SindyPredictor(dofs, controls, terms, combos, coef, scale_in, scale_out,
-                          settings.discrete_time, data.dt, settings=asdict(settings), sindy=model)
+                          settings.discrete_time, data.dt, settings=asdict(settings), sindy=model,
+                          window_columns={c: data.inputs.index(c) for c in names
+                                          if c not in SOURCE})
     pred.equations = _equation_strings(dofs, terms, pred.physical_coefficients(),
                                        settings.discrete_time)
     pred.equations_scaled = printed.getvalue().splitlines()
@@ -407,9 +433,17 @@ class SubnetPredictor:
         self.stateful = bool(stateful)
         self._y_cols = [self.inputs.index(d) for d in self.dofs]
         self._u_cols = [self.inputs.index(c) for c in self.controls]
-        self._u_index = np.array([SOURCE.index(c) for c in self.controls], dtype=np.intp)
+        self._u_index = np.array([SOURCE.index(c) for c in self.controls if c in SOURCE],
+                                 dtype=np.intp)
         self._nu = np.array([STATE.index(d) for d in self.dofs], dtype=np.intp)
         self.reset()
+
+    def _controls(self, x, state, rudders) -> np.ndarray:
+        """(B, nu) the controls at step k: from the state and rudders, and the propeller speed
+        (where it is one) from the window's last step."""
+        if len(self._u_index) == len(self.controls):
+            return _source(state, rudders, self._u_index)
+        return _variables(x, state, rudders, self.controls, self.inputs)
 
     def reset(self) -> None:
         """Forget the latent state: the next ``predict`` encodes from its window."""
@@ -445,7 +479,7 @@ class SubnetPredictor:
         state = np.asarray(state, dtype=np.float64)
         with torch.inference_mode():
             if self._continues(x, state):
-                u = torch.as_tensor(_source(state, rudders, self._u_index), dtype=torch.float32)
+                u = torch.as_tensor(self._controls(x, state, rudders), dtype=torch.float32)
                 latent = self.net.f(self._latent, u)
                 self.stepped += 1
             else:

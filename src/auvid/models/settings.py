@@ -53,10 +53,12 @@ class ModelSettings:
             raise SettingsValueError(f"model.inputs {list(self.inputs)} lists a column twice")
         check_hparams(self.default_hparams(), "model")
 
-    def inputs_for(self, dofs) -> list[str]:
-        """The window's input columns for a dataset of ``dofs``: ``model.inputs``, with ``auto``
-        resolved by ``auvid.data.schema.auto_inputs`` (for all six DOFs, the paper's 10)."""
-        return auto_inputs(dofs) if self.inputs == AUTO else list(self.inputs)
+    def inputs_for(self, dofs, actuators=()) -> list[str]:
+        """The window's input columns for a dataset of ``dofs`` whose training tests vary the
+        optional ``actuators`` (``auvid.data.schema.varying_actuators``): ``model.inputs``, with
+        ``auto`` resolved by ``auvid.data.schema.auto_inputs`` (for all six DOFs and a constant
+        propeller, the paper's 10)."""
+        return auto_inputs(dofs, actuators) if self.inputs == AUTO else list(self.inputs)
 
     def default_hparams(self) -> dict:
         return {k: getattr(self, k) for k in HPARAMS}

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvid.data.schema import NU, read_dataset
+from auvid.data.schema import NU, read_dataset, varying_actuators
 from auvid.models.features import (
     Envelope,
     SampleError,
@@ -174,7 +174,7 @@ def prepare(folder: Path, model: ModelSettings, train: TrainSettings,
     if not dofs:
         raise SampleError(f"train.dofs {list(train.dofs)}: none is in the dataset's DOFs "
                           f"{manifest.dofs} ({folder}/manifest.json)")
-    inputs = model.inputs_for(manifest.dofs)
+    inputs = model.inputs_for(manifest.dofs, varying_actuators([*tables.values(), *held.values()]))
     check_inputs(inputs, dofs)
     for name, frame in tables.items():
         absent = [c for c in inputs if c not in frame.columns]

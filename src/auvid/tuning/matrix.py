@@ -48,9 +48,10 @@ class TuneJob:
 
 def tune_job(cfg) -> TuneJob:
     """The ``TuneJob`` of ``cfg``, for the dataset the tuning reads: ``tune.dofs`` restricted to
-    its DOFs and ``model.inputs: auto`` resolved (so that the studies' key, which holds the model
-    settings, is the same whether the inputs are listed or ``auto``)."""
-    from auvid.data.schema import MANIFEST, read_manifest
+    its DOFs and ``model.inputs: auto`` resolved as the train stage resolves it (its DOFs, and the
+    propeller speed where the training tests vary it), so that the studies' key, which holds the
+    model settings, is the same whether the inputs are listed or ``auto``."""
+    from auvid.data.schema import MANIFEST, read_dataset, varying_actuators
     from auvid.models.settings import ModelSettings, TrainSettings
     from auvid.settings import from_section
     from auvid.tuning.settings import TuneSettings
@@ -60,9 +61,11 @@ def tune_job(cfg) -> TuneJob:
     paths = from_section(PathSettings, cfg.paths, "paths")
     job = TuneJob(t, model, from_section(TrainSettings, cfg.train, "train"), paths,
                   str(cfg.study_name))
-    present = read_manifest(job.data_folder).dofs
+    manifest, training = read_dataset(job.data_folder, split="train")
+    present = manifest.dofs
+    inputs = model.inputs_for(present, varying_actuators(training.values()))
     return replace(job, tune=dofs_present(t, present, f"{job.data_folder}/{MANIFEST}"),
-                   model=replace(model, inputs=tuple(model.inputs_for(present))))
+                   model=replace(model, inputs=tuple(inputs)))
 
 
 def dofs_present(t, present: list[str], where: str = "the dataset"):
