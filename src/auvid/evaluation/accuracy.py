@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from auvid.data.schema import STATE
+from auvid.data.schema import RUDDERS, STATE
 from auvid.evaluation.freerun import free_run, one_step, test_arrays
 from auvid.evaluation.metrics import improvement_rate, scores
 
@@ -75,7 +75,7 @@ def predict_all(predictors: dict, meta: dict, tables: dict, modes: list[str],
                 p.free, p.stop_step, p.stop_reason = run.trajectories[i], run.stop_step[i], \
                     run.stop_reason[i]
                 p.rudder_excess_deg = run.rudder_excess_deg[i]
-                if len(plant.actuators) > 2:  # the propeller speed, an input like a rudder
+                if len(plant.actuators) > len(RUDDERS):  # the propeller speed, an input like a rudder
                     p.n_excess = run.n_excess[i]
         bar.update(1, note=f"{method}" + ("" if seed is None else f" s{seed}"))
     bar.close()

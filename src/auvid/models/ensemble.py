@@ -166,8 +166,8 @@ class EnsemblePlant:
         # Actuators beyond the trained range are recorded (``actuator_excess``) so that callers
         # can flag them; with ``saturate_rudders`` they are also saturated there (a controller's
         # plant), else given to the model as they are (a validation test sailed as logged).
-        self.rudder_low = np.array([lo.get(r, -np.inf) for r in self.actuators])
-        self.rudder_high = np.array([hi.get(r, np.inf) for r in self.actuators])
+        self.actuator_low = np.array([lo.get(r, -np.inf) for r in self.actuators])
+        self.actuator_high = np.array([hi.get(r, np.inf) for r in self.actuators])
         # per batch row and actuator: largest |actuator - range| (rad; rps for n)
         self.actuator_excess = np.zeros((0, len(self.actuators)))
         self._held = None  # the last actuators given (a model with n keeps its n)
@@ -249,7 +249,7 @@ class EnsemblePlant:
 
     def _clip(self, rudders: np.ndarray) -> np.ndarray:
         """The rudders the model is given (saturated or not), their excess recorded."""
-        clipped = np.clip(rudders, self.rudder_low, self.rudder_high)
+        clipped = np.clip(rudders, self.actuator_low, self.actuator_high)
         excess = np.abs(rudders - clipped)
         if self.actuator_excess.shape == excess.shape:
             np.maximum(self.actuator_excess, excess, out=self.actuator_excess)
