@@ -34,7 +34,6 @@ def main() -> None:
         source = args.study / source
     manifest, tables = read_dataset(source)
     names = [t.name for t in manifest.tests]
-    arrays = [test_arrays(tables[n]) for n in names]
     print("| method | seed | test | split | stopped at step | reason |")
     print("| --- | --- | --- | --- | --- | --- |")
     complete = total = 0
@@ -47,6 +46,8 @@ def main() -> None:
             plant = EnsemblePlant(pred, meta["inputs"], meta["window"], meta["dt"],
                                   scaling_of(meta, method)[1], meta["dofs"], method,
                                   saturate_rudders=False)
+            # every actuator the plant's models take (the propeller speed too, where they do)
+            arrays = [test_arrays(tables[n], plant.actuators) for n in names]
             run = free_run(plant, [a[0] for a in arrays], [a[1] for a in arrays])
             for t, name in zip(manifest.tests, names, strict=True):
                 i = names.index(name)

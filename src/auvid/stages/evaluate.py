@@ -15,12 +15,14 @@ def run(cfg, *subcommands) -> None:
     from auvid import artifacts, tracking
     from auvid.evaluation.run import evaluate
     from auvid.evaluation.settings import EvaluateSettings
+    from auvid.models.settings import RegistrySettings
     from auvid.settings import from_section
 
     if subcommands:
         raise ConfigError(f"auvid evaluate takes no sub-command, got {list(subcommands)}")
     t0 = time.perf_counter()
     s = from_section(EvaluateSettings, cfg.evaluate, "evaluate")
+    registry = from_section(RegistrySettings, cfg.train.registry, "train.registry")
     paths = from_section(PathSettings, cfg.paths, "paths")
     ev = evaluate(Path(paths.models), Path(paths.truth), s)
     ev.metrics["wall_s"] = time.perf_counter() - t0
@@ -34,7 +36,7 @@ def run(cfg, *subcommands) -> None:
         artifacts.write_json(Path(paths.metrics) / "evaluate.json", ev.metrics)
         tracking.log_metrics(ev.metrics)
         tracking.log_files(figures, artifact_path="figures")
-        champions = tracking.set_champions(cfg, ev.champions)
+        champions = tracking.set_champions(cfg, ev.champions, registry)
     from auvid.progress import say, summary
 
     if champions:

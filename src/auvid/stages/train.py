@@ -49,7 +49,7 @@ def run(cfg, *subcommands) -> None:
         table = pd.DataFrame(out.rows)
         artifacts.write_csv(Path(paths.tables) / "train_summary.csv", table)
         tracking.log_table(table, "train_summary.csv")
-        tracking.log_dtcn_versions(cfg, out.results, out.data, data_hash)
+        tracking.log_dtcn_versions(cfg, out.results, out.data, data_hash, train.registry)
         metrics = {f"{r['method']}.s{r['seed']}.{r['dof']}.es_rmse": r["es_rmse"]
                    for r in out.rows if r.get("seed") is not None}
         metrics |= {"wall_s": time.perf_counter() - t0, "dbo_dtcn_trained": int(tuned is not None)}

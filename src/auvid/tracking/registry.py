@@ -34,9 +34,12 @@ import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from auvid.tracking.runs import log_metric_history, log_metrics, log_params, nested_run, setup
+
+if TYPE_CHECKING:
+    from auvid.models.settings import RegistrySettings
 
 FORMAT = "auvid-dtcn-weights/1"
 # what loading needs besides auvid, recorded in model.json (no environment inference)
@@ -102,12 +105,13 @@ def log_dtcn(result, data, method: str, data_hash: str, name: str,
                            registered_model_name=registered_model_name, info=info, tags=tags)
 
 
-def log_dtcn_versions(cfg, results: dict, datas: dict, data_hash: str) -> None:
+def log_dtcn_versions(cfg, results: dict, datas: dict, data_hash: str,
+                      registry: RegistrySettings) -> None:
     """Every DTCN of ``results`` ({(method, seed): [FitResult]}) in a nested run, its weights
-    logged and registered (``train.registry.register``) as a version of ``<study>-dtcn-<dof>``
+    logged and registered (``registry.register``) as a version of ``<study>-dtcn-<dof>``
     tagged with its method and seed (``log_dtcn``: no pickle). The ``champion`` alias is set
     later (``set_champions``)."""
-    register = bool(cfg.train.registry.register)
+    register = bool(registry.register)
     for (method, seed), res in results.items():
         if not isinstance(res, list):
             continue
@@ -166,16 +170,17 @@ def point_alias(name: str, alias: str, tags: Mapping[str, Any]) -> str | None:
     return version
 
 
-def set_champions(cfg, choice: dict[str, tuple[str, int]]) -> dict[str, str]:
-    """Point ``train.registry.alias`` of each DOF's registered model at the version of the chosen
+def set_champions(cfg, choice: dict[str, tuple[str, int]],
+                  registry: RegistrySettings) -> dict[str, str]:
+    """Point ``registry.alias`` of each DOF's registered model at the version of the chosen
     (method, seed); returns {dof: "name vN"}. Versions are found by their tags."""
-    if not cfg.train.registry.register:
+    if not registry.register:
         return {}
     setup(cfg)
     out = {}
     for dof, (method, seed) in choice.items():
         name = f"{cfg.study_name}-dtcn-{dof}"
-        version = point_alias(name, str(cfg.train.registry.alias), {"method": method, "seed": seed})
+        version = point_alias(name, str(registry.alias), {"method": method, "seed": seed})
         if version is not None:
             out[dof] = f"{name} v{version}"
     return out
