@@ -14,14 +14,8 @@ from pathlib import Path
 
 def main() -> None:
     from auvid.data.schema import read_dataset
-    from auvid.evaluation.freerun import free_run, test_arrays
-    from auvid.models.ensemble import (
-        EnsemblePlant,
-        load_predictor,
-        method_seeds,
-        read_manifest,
-        scaling_of,
-    )
+    from auvid.evaluation.accuracy import predict_all
+    from auvid.models.ensemble import load_predictor, method_seeds, read_manifest, scaling_of
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=Path("."), help="a study folder (models/)")
@@ -33,32 +27,28 @@ def main() -> None:
     if not source.is_absolute():
         source = args.study / source
     manifest, tables = read_dataset(source)
-    names = [t.name for t in manifest.tests]
+    split = {t.name: t.split for t in manifest.tests}
     print("| method | seed | test | split | stopped at step | reason |")
     print("| --- | --- | --- | --- | --- | --- |")
-    complete = total = 0
     for method in args.methods:
         if method not in meta["methods"]:
             print(f"| {method} | - | - | - | - | not trained |")
-            continue
-        for seed in method_seeds(meta, method):
-            pred = load_predictor(models, method, seed)[0]
-            plant = EnsemblePlant(pred, meta["inputs"], meta["window"], meta["dt"],
-                                  scaling_of(meta, method)[1], meta["dofs"], method,
-                                  saturate_rudders=False)
-            # every actuator the plant's models take (the propeller speed too, where they do)
-            arrays = [test_arrays(tables[n], plant.actuators) for n in names]
-            run = free_run(plant, [a[0] for a in arrays], [a[1] for a in arrays])
-            for t, name in zip(manifest.tests, names, strict=True):
-                i = names.index(name)
-                total += 1
-                if run.stop_step[i] is None:
-                    complete += 1
-                else:
-                    print(f"| {method} | {seed if seed is not None else '-'} | {name} | "
-                          f"{t.split} | {run.stop_step[i]} | {run.stop_reason[i][:120]} |")
+    predictors = {(m, seed): (load_predictor(models, m, seed)[0], scaling_of(meta, m)[1])
+                  for m in args.methods if m in meta["methods"] for seed in method_seeds(meta, m)}
+    # the free runs of `auvid evaluate` (every actuator a plant takes, rudders as logged), over
+    # the training tests too
+    runs = predict_all(predictors, meta, tables, ["free-running"], saturate_rudders=False)
+    complete = total = 0
+    for (method, seed), per_test in runs.items():
+        for name, p in per_test.items():
+            total += 1
+            if p.stop_step is None:
+                complete += 1
+            else:
+                print(f"| {method} | {seed if seed is not None else '-'} | {name} | "
+                      f"{split[name]} | {p.stop_step} | {p.stop_reason[:120]} |")
     print(f"\n{complete} of {total} free runs complete ({', '.join(args.methods)}; "
-          f"{len(names)} tests)")
+          f"{len(tables)} tests)")
 
 
 if __name__ == "__main__":
