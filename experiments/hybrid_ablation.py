@@ -23,7 +23,9 @@ def main() -> None:
 
     from auvid.data.schema import read_dataset
     from auvid.evaluation import accuracy
+    from auvid.evaluation.run import validation_truth
     from auvid.models.ensemble import load_predictor, method_seeds, read_manifest, scaling_of
+    from auvid.reporting.document import markdown_table
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=Path("."), help="a study folder (models/)")
@@ -39,12 +41,8 @@ def main() -> None:
     source = Path(meta["source"])
     source = source if source.is_absolute() else args.study / source
     tables = read_dataset(source, split="validation")[1]
-    truth_dir = args.truth or args.study / "data" / "truth"
-    reference, ref = "denoised", tables
-    if (truth_dir / "manifest.json").is_file():
-        truth = read_dataset(truth_dir, split="validation")[1]
-        if set(truth) == set(tables):
-            reference, ref = "truth", truth
+    truth = validation_truth(args.truth or args.study / "data" / "truth", tables)
+    reference, ref = ("denoised", tables) if truth is None else ("truth", truth)
 
     import torch
 
@@ -75,16 +73,10 @@ def main() -> None:
                            .unstack("method"))
     print(f"Median free-running RMSE over seeds {method_seeds(meta, 'hybrid')} against the "
           f"{reference}, validation tests of {source}; hybrid residuals per variant\n")
-    print("| test | dof | " + " | ".join(med.columns) + " |")
-    print("| --- | --- | " + " | ".join("---" for _ in med.columns) + " |")
-    for (test, dof), row in med.iterrows():
-        print(f"| {test} | {dof} | " + " | ".join(f"{v:.4f}" for v in row) + " |")
+    print("\n".join(markdown_table(med.reset_index(), digits=3)))
     r2 = acc.groupby(["method", "test", "dof"]).r2.median().unstack(0)[order]
     print("\nMedian free-running R2 over seeds\n")
-    print("| test | dof | " + " | ".join(r2.columns) + " |")
-    print("| --- | --- | " + " | ".join("---" for _ in r2.columns) + " |")
-    for (test, dof), row in r2.iterrows():
-        print(f"| {test} | {dof} | " + " | ".join(f"{v:.3f}" for v in row) + " |")
+    print("\n".join(markdown_table(r2.reset_index(), digits=3)))
 
 
 if __name__ == "__main__":

@@ -32,6 +32,18 @@ class Evaluation:
     champions: dict[str, tuple[str, int]] = field(default_factory=dict)
 
 
+def validation_truth(truth_dir: Path, tables: dict) -> dict | None:
+    """The simulator's clean validation tests in ``truth_dir`` where they are those of
+    ``tables`` (test -> frame); None where there is no truth, or it is another dataset's (imported
+    logs have none)."""
+    from auvid.data.schema import read_dataset
+
+    if not (Path(truth_dir) / "manifest.json").is_file():
+        return None
+    truth = read_dataset(Path(truth_dir), split="validation")[1]
+    return truth if set(truth) == set(tables) else None
+
+
 def evaluate(models_dir: Path, truth_dir: Path, s: EvaluateSettings) -> Evaluation:
     from auvid.data.schema import read_dataset
     from auvid.models.ensemble import (
@@ -47,11 +59,7 @@ def evaluate(models_dir: Path, truth_dir: Path, s: EvaluateSettings) -> Evaluati
     manifest, tables = read_dataset(data_dir, split="validation")
     if not tables:
         raise ValueError(f"{data_dir}/manifest.json lists no validation test")
-    truth = None
-    if (Path(truth_dir) / "manifest.json").is_file():
-        truth = read_dataset(Path(truth_dir), split="validation")[1]
-        if set(truth) != set(tables):
-            truth = None  # the truth of another dataset (e.g. imported logs have none)
+    truth = validation_truth(Path(truth_dir), tables)
     ref_tables = {"denoised": tables, "truth": truth}
     skipped = [r for r in s.references if ref_tables[r] is None]
     references = [r for r in s.references if ref_tables[r] is not None]

@@ -88,7 +88,7 @@ class Document:
             elif b.kind == "table":
                 if b.extra["caption"]:
                     out += [f"*{b.extra['caption']}*", ""]
-                out += _markdown_table(b.content, b.extra["digits"]) + [""]
+                out += markdown_table(b.content, b.extra["digits"]) + [""]
                 out += [(f"<sup>{m}</sup> " if m else "") + f"{n}  " for m, n in b.extra["notes"]]
                 if b.extra["notes"]:
                     out += [""]
@@ -166,7 +166,8 @@ def _cell(value) -> Cell:
     return value if isinstance(value, Cell) else Cell(value)
 
 
-def _markdown_table(frame, digits: int) -> list[str]:
+def markdown_table(frame, digits: int) -> list[str]:
+    """The lines of ``frame`` as a Markdown table, numbers to ``digits`` significant digits."""
     cols = [str(c) for c in frame.columns]
 
     def md(v) -> str:
