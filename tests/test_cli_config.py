@@ -77,9 +77,9 @@ def test_typed_settings_refuse_unknown_and_missing_keys(study_dir):
     with pytest.raises(ConfigError, match=r"follow.los.lookahed_m|simulate.settle_s|paths.typo"):
         compose(overrides)
     cfg = compose(overrides, validate=False)
-    for key, message in (("follow", r"unknown key\(s\) follow.los.lookahed_m"),
+    for key, message in (("follow", r"follow.los.lookahed_m: unknown key"),
                          ("simulate", r"simulate.settle_s is missing"),
-                         ("paths", r"unknown key\(s\) paths.typo")):
+                         ("paths", r"paths.typo: unknown key")):
         with pytest.raises(SettingsError, match=message):
             from_section(schema_class(SCHEMAS[key]), cfg[key], key)
 

@@ -13,9 +13,10 @@ Two ways in, one result (an OmegaConf ``DictConfig``):
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from auvid.settings import settings
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
 CONFIG_NAME = "config"
 
 
-@dataclass(frozen=True)
+@settings
 class PathSettings:
     """``paths`` (conf/config.yaml): where every stage reads and writes, relative to the repository."""
 
@@ -41,7 +42,7 @@ class PathSettings:
     metrics: str
 
 
-@dataclass(frozen=True)
+@settings
 class StudySettings:
     """``study`` (conf/study/): which profile selected the budgets."""
 

@@ -21,29 +21,26 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass
-from typing import Literal, TextIO
+from typing import Annotated, Literal, TextIO
+
+from pydantic import Field
+
+from auvid.settings import Float, settings
 
 Verbosity = Literal["quiet", "normal", "verbose"]
 LEVELS: dict[str, int] = {"quiet": 0, "normal": 1, "verbose": 2}
 ENV = "AUVID_VERBOSITY"
 
 
-@dataclass(frozen=True)
+@settings
 class ProgressSettings:
     """``progress`` (conf/config.yaml, where each key is explained): how much a stage says while
     it runs."""
 
     verbosity: Verbosity = "normal"
-    interval_s: float = 30.0
-    every_pct: float = 5.0
+    interval_s: Annotated[Float, Field(gt=0)] = 30.0
+    every_pct: Annotated[Float, Field(gt=0, le=100)] = 5.0
     terminal: Literal["auto", "always", "never"] = "auto"
-
-    def check(self, where: str = "progress") -> None:
-        if not self.interval_s > 0:
-            raise ValueError(f"{where}.interval_s must be > 0, got {self.interval_s}")
-        if not 0 < self.every_pct <= 100:
-            raise ValueError(f"{where}.every_pct must be in (0, 100], got {self.every_pct}")
 
 
 _current = ProgressSettings()
@@ -62,7 +59,6 @@ def configure(settings: ProgressSettings | None = None, verbosity: str | None = 
         if value not in LEVELS:
             raise ValueError(f"{source}: verbosity {value!r} is not one of {list(LEVELS)}")
         s = dataclasses.replace(s, verbosity=value)
-    s.check()
     _current = s
     return s
 

@@ -311,9 +311,9 @@ def test_whitespace_text_logs_without_header(tmp_path):
     (dict(units={"r": "furlong/s"}), r"importer: units.r = 'furlong/s': not one of"),
     (dict(columns={"speed": "s"}), r"importer: columns: unknown column\(s\) \['speed'\]"),
     (dict(fill={"w": 0.0}), r"importer: fill.w: velocities and time are never filled"),
-    (dict(irregular="drop"), r"importer.irregular='drop': choose one of \['resample', 'refuse'\]"),
-    (dict(time_step_s=-1), r"time_step_s = -1.0: must be positive"),
-    (dict(colums={}), r"unknown key\(s\) importer.colums"),
+    (dict(irregular="drop"), r"importer.irregular='drop': Input should be 'resample' or 'refuse'"),
+    (dict(time_step_s=-1), r"importer.time_step_s=-1: Input should be greater than 0"),
+    (dict(colums={}), r"importer.colums: unknown key \(known: input_dir, "),
 ])
 def test_bad_settings_name_the_key(over, message):
     with pytest.raises(SettingsError, match=message):

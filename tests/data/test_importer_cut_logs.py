@@ -178,6 +178,6 @@ def test_a_cut_off_last_row_is_refused_by_the_setting(imported, capsys):
 def test_truncated_last_row_setting_is_checked():
     default = yaml.safe_load((LOGS.parents[2] / "conf" / "importer" / "default.yaml").read_text())
     assert default["truncated_last_row"] == "drop"
-    with pytest.raises(SettingsError, match=r"importer.truncated_last_row='skip': choose one of "
-                                            r"\['drop', 'error'\]"):
+    with pytest.raises(SettingsError, match=r"importer.truncated_last_row='skip': Input "
+                                            r"should be 'drop' or 'error'"):
         from_section(ImportSettings, {**default, "truncated_last_row": "skip"}, "importer")

@@ -45,8 +45,8 @@ def test_selection_settings_are_checked_through_the_composed_config():
 
     assert tiny_cfg(["train.select.kind=rollout"]).train.select.kind == "rollout"
     for override, match in (("kind=best", r"train\.select.*best"),
-                            ("horizon=0", "horizon and stride must be >= 1"),
-                            ("stride=-1", "horizon and stride must be >= 1")):
+                            ("horizon=0", r"train\.select\.horizon=0: .* greater than or equal to 1"),
+                            ("stride=-1", r"train\.select\.stride=-1: .* greater than or equal to 1")):
         with pytest.raises(ConfigError, match=match):
             tiny_cfg([f"train.select.{override}"])
 

@@ -183,7 +183,7 @@ def test_sindy_subsample_is_seeded_and_settings_are_checked(data):
     np.testing.assert_array_equal(a.coef, b.coef)
     assert not np.array_equal(a.coef, c.coef)
     for bad in ({"degree": 0}, {"threshold": -1.0}, {"max_samples": 0}):
-        with pytest.raises(SampleError):
+        with pytest.raises(ValueError, match=f"train.sindy.{next(iter(bad))}=.*greater than or equal to"):
             settings_of(SindySettings, "sindy", **bad)
 
 
@@ -321,5 +321,5 @@ def test_subnet_refuses_impossible_settings(data):
         fit_subnet(data, replace(SMALL, lag=data.window + 1), seed=0)
     with pytest.raises(SampleError, match="lag \\+ T"):
         fit_subnet(data, replace(SMALL, T=10_000), seed=0)
-    with pytest.raises(SampleError):
+    with pytest.raises(ValueError, match=r"train.subnet.T=0: Input should be greater than or equal to 1"):
         replace(SMALL, T=0)

@@ -60,7 +60,7 @@ def test_bad_plan_settings_name_the_key(plan_section):
         _build(plan_section, source="enc")
     with pytest.raises(SettingsError, match="plan.start and plan.goal are needed"):
         _build(plan_section, source="bathymetry", bathymetry_path="x.nc")
-    with pytest.raises(SettingsError, match="margin clearance"):
+    with pytest.raises(SettingsError, match=r"plan\.margins\.clearance=-1.0: Input should be greater than or equal to 0"):
         _build(plan_section, margins__clearance=-1.0)
     with pytest.raises(SettingsError, match=r"plan\.margins\.inflation is missing"):
         data = dict(plan_section, margins={"min_depth": 4.0, "clearance": 3.0})

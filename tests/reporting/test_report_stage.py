@@ -94,7 +94,7 @@ def test_report_settings_are_typed_and_checked():
     assert from_section(ReportSettings, good, "report").max_figures == 3
     with pytest.raises(SettingsError, match="report.max_figure"):
         from_section(ReportSettings, {**good, "max_figure": 3}, "report")
-    with pytest.raises(SettingsError, match="mlflow_ui='ftp://x' must be an http"):
+    with pytest.raises(SettingsError, match="report.mlflow_ui='ftp://x': String should match pattern"):
         from_section(ReportSettings, {**good, "mlflow_ui": "ftp://x"}, "report")
 
 

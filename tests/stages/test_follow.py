@@ -101,9 +101,9 @@ def test_follow_config_is_checked_before_any_work(study_dir):
         compose(["study=smoke", "follow.guidance.compare=[pursuit]"])
     with pytest.raises(ConfigError, match=r"follow.guidance.learned must be a non-empty"):
         compose(["study=smoke", "follow.guidance.learned=[]"])
-    with pytest.raises(ConfigError, match=r"follow.currents.speeds_kn must be non-negative"):
+    with pytest.raises(ConfigError, match=r"follow.currents.speeds_kn\[1\]=-1: Input should be greater than or equal to 0"):
         compose(["study=smoke", "follow.currents.speeds_kn=[0.1,-1]"])
-    with pytest.raises(ConfigError, match=r"unknown key\(s\) follow.output_dir"):
+    with pytest.raises(ConfigError, match=r"follow.output_dir: unknown key"):
         compose(["study=smoke", "+follow.output_dir=reports/following"])
     assert not (study_dir / "reports").exists()
     f = from_section(FollowSettings, compose(["study=smoke"]).follow, "follow")

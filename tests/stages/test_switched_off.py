@@ -90,5 +90,5 @@ def test_identify_profile_switches_plan_and_follow_off_and_the_flags_are_typed()
     default = compose([])
     assert default.plan.enabled is True and default.follow.enabled is True
     assert default.simulate.enabled is True and default.benchmark.enabled is True
-    with pytest.raises((ConfigError, SettingsError), match="plan.enabled='maybe' must be true"):
+    with pytest.raises((ConfigError, SettingsError), match="plan.enabled='maybe': Input should be a valid boolean"):
         compose(["plan.enabled=maybe"])

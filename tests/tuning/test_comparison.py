@@ -117,13 +117,14 @@ def _settings(**changes):
 
 def test_settings_name_the_bad_key_or_value():
     assert len(jobs(_settings(reduced={"tpe": {"budget": 20, "seeds": 1}}))) == 2 + 1
-    for changes, message in [({"optimisers": ["dbo", "mealpy"]}, "unknown optimiser 'mealpy'"),
-                             ({"functions": ["F99"]}, "unknown function 'F99'"),
-                             ({"variants": ["shifted-mirrored"]}, "unknown variant"),
-                             ({"reduced": {"tpee": {"budget": 10}}}, "reduced.tpee"),
+    for changes, message in [({"optimisers": ["dbo", "mealpy"]},
+                              r"benchmark.optimisers\[1\]='mealpy': Input should be 'dbo'"),
+                             ({"functions": ["F99"]}, r"benchmark.functions\[0\]='F99'"),
+                             ({"variants": ["shifted-mirrored"]}, r"benchmark.variants\[0\]="),
+                             ({"reduced": {"tpee": {"budget": 10}}}, "benchmark.reduced: key 'tpee'"),
                              ({"reduced": {"tpe": {"budget": 80}}}, "exceeds budget=40"),
                              ({"reduced": {"tpe": {"trials": 8}}}, "benchmark.reduced.tpe.trials"),
-                             ({"budget": 4}, "budget >= 8")]:
+                             ({"budget": 4}, "benchmark.budget=4: Input should be greater than or equal to 8")]:
         with pytest.raises(SettingsError, match=message):
             _settings(**changes)
     with pytest.raises(SettingsError, match="benchmark.n_jobs is missing"):
@@ -156,5 +157,5 @@ def test_benchmark_stage_writes_tables_metrics_and_figures(study_dir):
     metrics = json.loads(Path("reports/metrics/sampler_benchmark.json").read_text())
     assert set(metrics["rank"]) == {"dbo_d4", "random_d4", "woa_d4"} and metrics["runs"] == 24
     assert Path("reports/figures/benchmark/benchmark_d4_shifted-rotated.png").stat().st_size > 0
-    with pytest.raises(ConfigError, match="unknown optimiser"):  # at compose time
+    with pytest.raises(ConfigError, match=r"benchmark\.optimisers\[1\]='mealpy'"):  # at compose time
         compose(["benchmark.optimisers=[dbo,mealpy]"])

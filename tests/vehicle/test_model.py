@@ -112,9 +112,9 @@ def test_batched_plant_matches_single_runs_and_current_only_drifts(remus):
 
 
 def test_bad_parameters_are_rejected(remus):
-    with pytest.raises(ValueError, match=r"^mass_kg = -1.0 must be positive and finite$"):
+    with pytest.raises(ValueError, match=r"^vehicle.mass_kg=-1.0: Input should be greater than 0$"):
         remus.replace(mass_kg=-1.0)
-    with pytest.raises(ValueError, match=r"^family fossen6dof needs fins$"):
+    with pytest.raises(ValueError, match=r"^vehicle: family fossen6dof needs fins$"):
         remus.replace(fins=None)
     with pytest.raises(ValueError, match=r"vehicle 'remus100': the mass matrix M_RB \+ M_A is not "
                                          r"positive definite \(check mass_kg, .*added_mass\)"):

@@ -25,9 +25,11 @@ vehicle crabs into a current and the steady cross-track offset of pure LOS,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
+from auvid.settings import NonNegativeFloat, PositiveFloat, settings
 from auvid.vehicle.kinematics import wrap_angle
 
 
@@ -79,32 +81,19 @@ def track_errors(position, start, alpha, gamma) -> np.ndarray:
     return np.stack([e_x, e_y, e_z], axis=-1)
 
 
-@dataclass(frozen=True)
+@settings(key="follow.los")
 class LOSParams:
     """Guidance parameters, ``follow.los`` of conf/follow/ (``integral``: the guidance variant)."""
 
-    mode: str  # lookahead | enclosure (circle of radius R_LOS, Eq. 28)
-    lookahead_m: float  # Delta, horizontal
-    lookahead_vertical_m: float | None  # Delta_v; None: same as lookahead_m
-    radius_m: float  # R_LOS of the enclosure mode
-    acceptance_radius_m: float
-    kappa: float  # integral gain sigma of the ILOS law, horizontal and vertical
+    mode: Literal["lookahead", "enclosure"]  # enclosure: circle of radius R_LOS, Eq. 28
+    lookahead_m: PositiveFloat  # Delta, horizontal
+    lookahead_vertical_m: PositiveFloat | None  # Delta_v; None: same as lookahead_m
+    radius_m: PositiveFloat  # R_LOS of the enclosure mode
+    acceptance_radius_m: PositiveFloat
+    kappa: NonNegativeFloat  # integral gain sigma of the ILOS law, horizontal and vertical
     reset_integral_on_switch: bool
-    max_pitch_deg: float  # desired pitch is clipped to +-this
+    max_pitch_deg: PositiveFloat  # desired pitch is clipped to +-this
     integral: bool = False  # integral LOS (Borhaug et al. 2008); set per guidance variant
-
-    def __post_init__(self):
-        if self.mode not in {"lookahead", "enclosure"}:
-            raise ValueError(f"follow.los.mode must be 'lookahead' or 'enclosure', got {self.mode!r}")
-        for key in ("lookahead_m", "radius_m", "acceptance_radius_m", "max_pitch_deg"):
-            value = getattr(self, key)
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"follow.los.{key} must be > 0, got {value}")
-        if self.lookahead_vertical_m is not None and self.lookahead_vertical_m <= 0:
-            raise ValueError(f"follow.los.lookahead_vertical_m must be > 0, got "
-                             f"{self.lookahead_vertical_m}")
-        if self.kappa < 0:
-            raise ValueError(f"follow.los.kappa must be >= 0, got {self.kappa}")
 
 
 @dataclass

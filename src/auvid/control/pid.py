@@ -20,22 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvid.settings import NonNegativeFloat, settings
 from auvid.vehicle.kinematics import wrap_angle
 
 ANTI_WINDUP = ("clamp", "back-calculation", "none")
 
 
-@dataclass(frozen=True)
+@settings
 class PIDGains:
-    kp: float
-    ki: float
-    kd: float
-
-    def __post_init__(self):
-        for key in ("kp", "ki", "kd"):
-            value = getattr(self, key)
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"PID gain {key} must be finite and >= 0, got {value}")
+    kp: NonNegativeFloat
+    ki: NonNegativeFloat
+    kd: NonNegativeFloat
 
 
 @dataclass(frozen=True)

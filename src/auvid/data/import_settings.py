@@ -5,52 +5,45 @@ names it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
+
+from pydantic import Field
 
 from auvid.data.schema import NU
 from auvid.data.units import QUANTITY, SOURCES, UNIT_FACTORS, normalise_unit
+from auvid.settings import Float, Int, NonNegativeInt, PositiveFloat, settings
 
 
-@dataclass(frozen=True)
+@settings
 class TextFormat:
     """How text logs are read: separator (None: ',' for .csv, '\\t' for .tsv, whitespace for
     .txt/.dat), lines to skip before the header, and column names for a file without a header."""
 
     sep: str | None
-    skip_rows: int
+    skip_rows: NonNegativeInt
     names: tuple[str, ...] | None
 
     def check(self) -> None:
-        if self.skip_rows < 0:
-            raise ValueError(f"text.skip_rows = {self.skip_rows} must be >= 0")
         if self.names is not None and len(set(self.names)) != len(self.names):
             raise ValueError(f"text.names {list(self.names)} lists a name twice")
 
 
-@dataclass(frozen=True)
+@settings
 class ConsistencySettings:
     """Checks of the declared units against the signals themselves (``check_consistency``)."""
 
     enabled: bool
-    min_correlation: float  # a pair is judged only when its signals correlate at least this much
-    max_ratio: float  # an angle may change at most this factor more/less than its rates say
-    max_speed_ratio: float  # track length vs integrated speed (currents make them differ)
-    min_course_change_deg: float  # the track must turn this much before the heading is judged
-    min_angle_change_deg: float  # an angle or its rates' integral must span this much
-
-    def check(self) -> None:
-        if not 0.0 < self.min_correlation <= 1.0:
-            raise ValueError(f"consistency.min_correlation = {self.min_correlation}: in (0, 1]")
-        for key in ("max_ratio", "max_speed_ratio"):
-            if not getattr(self, key) > 1.0:
-                raise ValueError(f"consistency.{key} = {getattr(self, key)} must be > 1")
-        for key in ("min_course_change_deg", "min_angle_change_deg"):
-            if not getattr(self, key) > 0:
-                raise ValueError(f"consistency.{key} must be positive")
+    # a pair is judged only when its signals correlate at least this much
+    min_correlation: Annotated[Float, Field(gt=0, le=1)]
+    # an angle may change at most this factor more/less than its rates say
+    max_ratio: Annotated[Float, Field(gt=1)]
+    # track length vs integrated speed (currents make them differ)
+    max_speed_ratio: Annotated[Float, Field(gt=1)]
+    min_course_change_deg: PositiveFloat  # the track must turn this much before heading is judged
+    min_angle_change_deg: PositiveFloat  # an angle or its rates' integral must span this much
 
 
-@dataclass(frozen=True)
+@settings
 class ImportSettings:
     """The ``importer`` section (conf/importer/default.yaml documents every key)."""
 
@@ -60,14 +53,14 @@ class ImportSettings:
     vehicle: str
     columns: dict[str, str | None]  # schema column -> log column (None: the schema name)
     units: dict[str, str | None]  # schema column -> unit of the log column (None: SI)
-    fill: dict[str, float | None]  # constant for an absent non-DOF column (None: required)
+    fill: dict[str, Float | None]  # constant for an absent non-DOF column (None: required)
     text: TextFormat
-    time_step_s: float | None  # rebuild t = k * step (the logged stamps rounded or absent)
-    sample_rate_hz: float | None  # resample every log to this rate (None: keep)
+    time_step_s: PositiveFloat | None  # rebuild t = k * step (the logged stamps rounded or absent)
+    sample_rate_hz: PositiveFloat | None  # resample every log to this rate (None: keep)
     irregular: Literal["resample", "refuse"]
-    irregular_tolerance: float
+    irregular_tolerance: Annotated[Float, Field(gt=0, lt=1)]
     truncated_last_row: Literal["drop", "error"]  # a text log's last row cut off mid-row
-    min_rows: int
+    min_rows: Annotated[Int, Field(ge=2)]
     default_split: Literal["train", "validation"]
     consistency: ConsistencySettings
     tests: dict[str, dict[str, Any]]  # per-file overrides by stem
@@ -89,14 +82,6 @@ class ImportSettings:
         if dofs:
             raise ValueError(f"fill.{dofs[0]}: velocities and time are never filled (a DOF the "
                              "logs lack is recorded as absent in the manifest)")
-        if self.time_step_s is not None and not self.time_step_s > 0:
-            raise ValueError(f"time_step_s = {self.time_step_s}: must be positive")
-        if self.sample_rate_hz is not None and not self.sample_rate_hz > 0:
-            raise ValueError(f"sample_rate_hz = {self.sample_rate_hz}: must be positive")
-        if self.min_rows < 2:
-            raise ValueError(f"min_rows = {self.min_rows}: must be >= 2")
-        if not 0 < self.irregular_tolerance < 1:
-            raise ValueError(f"irregular_tolerance = {self.irregular_tolerance}: in (0, 1)")
 
     def source(self, col: str) -> str:
         """The log column that holds schema column ``col``."""

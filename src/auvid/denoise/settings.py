@@ -7,36 +7,39 @@ no defaults for keys ``conf/`` sets. Import-light: the wavelet names are checked
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Literal
+from dataclasses import replace
+from typing import Annotated, Literal
+
+from pydantic import Field
 
 from auvid.data.schema import AUTO, auto_channels
+from auvid.settings import Count, Float, settings
 
 
-@dataclass(frozen=True)
+@settings
 class NoiseModelSettings:
     """The Gauss-Markov drift of the noise model (the white part is always from the data)."""
 
     source: Literal["manifest", "config", "white"]  # manifest: the raw data's noise settings
-    colored_std: dict[str, float]  # per channel (source=config)
-    colored_tau_s: float | None  # drift correlation time (source=config)
+    colored_std: dict[str, Float]  # per channel (source=config)
+    colored_tau_s: Float | None  # drift correlation time (source=config)
 
 
-@dataclass(frozen=True)
+@settings
 class FixedChoice:
     basis: str
-    level: int
+    level: Count
 
 
-@dataclass(frozen=True)
+@settings
 class DenoiseSettings:
     channels: tuple[str, ...] | Literal["auto"]  # auto: the linear velocities of the manifest
     bases: tuple[str, ...]
-    levels: tuple[int, ...]
+    levels: Annotated[tuple[Count, ...], Field(min_length=1)]
     mode: str  # PyWavelets boundary mode
     threshold: Literal["hard", "soft", "improved"]
-    alpha: float
-    gamma: float
+    alpha: Float
+    gamma: Float
     lambda_rule: Literal["universal", "level_mad", "noise_model"]
     noise: NoiseModelSettings
     selection: Literal["sure", "gcv", "fixed"]
@@ -61,8 +64,6 @@ class DenoiseSettings:
         if self.mode not in pywt.Modes.modes:
             raise ValueError(f"unknown boundary mode {self.mode!r}: choose one of "
                              f"{list(pywt.Modes.modes)}")
-        if not self.levels or min(self.levels) < 1:
-            raise ValueError(f"denoise.levels must be integers >= 1, got {list(self.levels)}")
 
 
     def for_dataset(self, dofs, where: str) -> DenoiseSettings:

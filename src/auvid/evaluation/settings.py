@@ -2,32 +2,22 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Annotated, Literal
 
-from auvid.models.settings import SettingsValueError
+from pydantic import Field
+
+from auvid.settings import Count, settings
 
 REFERENCES = ("denoised", "truth")
 MODES = ("one-step", "free-running")
 
 
-@dataclass(frozen=True)
+@settings
 class EvaluateSettings:
     methods: tuple[str, ...]
-    references: tuple[str, ...]
-    modes: tuple[str, ...]
+    references: Annotated[tuple[Literal[REFERENCES], ...], Field(min_length=1)]
+    modes: Annotated[tuple[Literal[MODES], ...], Field(min_length=1)]
     figures: bool
-    num_threads: int
+    num_threads: Count
     improvement_pairs: tuple[tuple[str, str], ...]
     saturate_rudders: bool  # false: validation tests sailed with the logged rudders
-
-    def check(self) -> None:
-        bad = [r for r in self.references if r not in REFERENCES]
-        if bad or not self.references:
-            raise SettingsValueError(f"evaluate.references={list(self.references)}: each must be "
-                                     f"one of {list(REFERENCES)}")
-        bad = [m for m in self.modes if m not in MODES]
-        if bad or not self.modes:
-            raise SettingsValueError(f"evaluate.modes={list(self.modes)}: each must be one of "
-                                     f"{list(MODES)}")
-        if self.num_threads < 1:
-            raise SettingsValueError("evaluate.num_threads must be >= 1")

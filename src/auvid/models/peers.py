@@ -44,6 +44,7 @@ import numpy as np
 
 from auvid.data.schema import OPTIONAL_COLUMNS, RUDDERS, STATE
 from auvid.models.features import SampleError, early_stopping_cut, target_of
+from auvid.settings import Count, NonNegativeFloat, PositiveFloat, settings
 
 SOURCE = list(STATE) + list(RUDDERS)  # the columns of [state (12) | rudders (2)]
 
@@ -84,7 +85,7 @@ def _rms(a: np.ndarray) -> np.ndarray:
 
 # ---- SINDy -----------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@settings(key="train.sindy")
 class SindySettings:
     """How ``fit_sindy`` fits PySINDy (``conf/train/default.yaml`` ``sindy``).
 
@@ -97,22 +98,13 @@ class SindySettings:
     ridge keeps their coefficients bounded).
     """
 
-    degree: int
-    threshold: float
-    alpha: float
-    max_iter: int
-    max_samples: int | None
+    degree: Count
+    threshold: NonNegativeFloat
+    alpha: NonNegativeFloat
+    max_iter: Count
+    max_samples: Count | None
     discrete_time: bool
     unbias: bool
-
-    def __post_init__(self):
-        if self.degree < 1:
-            raise SampleError(f"sindy.degree={self.degree} must be >= 1")
-        if self.threshold < 0 or self.alpha < 0:
-            raise SampleError(f"sindy.threshold={self.threshold} and sindy.alpha={self.alpha} "
-                              "must be >= 0")
-        if self.max_samples is not None and self.max_samples < 1:
-            raise SampleError(f"sindy.max_samples={self.max_samples} must be >= 1 or None")
 
 
 class SindyPredictor:
@@ -362,7 +354,7 @@ def load_sindy(path: Path) -> SindyPredictor:
 
 # ---- SUBNET (deepSI) -------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@settings(key="train.subnet")
 class SubnetSettings:
     """How ``fit_subnet`` builds and trains deepSI's SUBNET (``conf/train/default.yaml``
     ``subnet``).
@@ -374,25 +366,17 @@ class SubnetSettings:
     segments (every ``stride``-th start) at learning rate ``lr``, validated every ``val_freq``
     iterations on the simulation of the early-stopping tails (the best is kept)."""
 
-    nx: int
-    lag: int | None
-    hidden_nodes: int
-    hidden_layers: int
-    T: int
-    n_its: int
-    batch_size: int
-    stride: int
-    val_freq: int
-    lr: float
+    nx: Count
+    lag: Count | None
+    hidden_nodes: Count
+    hidden_layers: Count
+    T: Count
+    n_its: Count
+    batch_size: Count
+    stride: Count
+    val_freq: Count
+    lr: PositiveFloat
     verbose: bool
-
-    def __post_init__(self):
-        for k in ("nx", "hidden_nodes", "hidden_layers", "T", "n_its", "batch_size", "stride",
-                  "val_freq"):
-            if int(getattr(self, k)) < 1:
-                raise SampleError(f"subnet.{k}={getattr(self, k)} must be >= 1")
-        if self.lag is not None and self.lag < 1:
-            raise SampleError(f"subnet.lag={self.lag} must be >= 1 or None")
 
 
 def _subnet_module(nu: int, ny: int, norm, cfg: dict):

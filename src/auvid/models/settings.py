@@ -7,12 +7,22 @@ classes below hold no defaults for keys that ``conf/`` sets.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal
+
+from pydantic import Field
 
 from auvid.data.schema import AUTO, auto_inputs
 from auvid.models.peers import SindySettings, SubnetSettings
-from auvid.settings import SettingsError
+from auvid.settings import (
+    Count,
+    Float,
+    Int,
+    NonNegativeFloat,
+    NonNegativeInt,
+    PositiveFloat,
+    SettingsError,
+    settings,
+)
 from auvid.vehicle.vessel import ManeuveringSettings
 
 # The four hyperparameters of Table 5 (Sec. 5.1): the names used by conf/model (untuned defaults),
@@ -20,38 +30,35 @@ from auvid.vehicle.vessel import ManeuveringSettings
 HPARAMS = ("lr", "weight_decay", "neurons", "keys")
 TARGETS = ("increment", "next")
 SIMULATION_MODES = ("none", "dof", "ensemble")
+BASELINES = ("persistence", "arx", "svr", "rf", "mechanistic")
+PEERS = ("hybrid", "sindy", "subnet")
 
 
 class SettingsValueError(SettingsError):
     """An impossible value; the message names the key."""
 
 
-@dataclass(frozen=True)
+@settings
 class ModelSettings:
     """Table 2 architecture, the sample layout and the untuned hyperparameters (``conf/model``)."""
 
     inputs: tuple[str, ...] | Literal["auto"]  # auto: from the manifest's DOFs (inputs_for)
     target: Literal["increment", "next"]
-    target_smoothing: int
-    window: int
-    kernel_size: int
-    filters: int
-    conv_layers: int
-    blocks: int
-    dropout: float
-    lr: float
-    weight_decay: float
-    neurons: int
-    keys: int
+    target_smoothing: Count
+    window: Count
+    kernel_size: Count
+    filters: Count
+    conv_layers: Count
+    blocks: Count
+    dropout: Annotated[Float, Field(ge=0, lt=1)]
+    lr: PositiveFloat
+    weight_decay: NonNegativeFloat
+    neurons: Count
+    keys: Count
 
     def check(self) -> None:
-        if self.window < 1:
-            raise SettingsValueError(f"model.window={self.window} must be >= 1")
-        if self.target_smoothing < 1:
-            raise SettingsValueError(f"model.target_smoothing={self.target_smoothing} must be >= 1")
         if self.inputs != AUTO and len(set(self.inputs)) != len(self.inputs):
             raise SettingsValueError(f"model.inputs {list(self.inputs)} lists a column twice")
-        check_hparams(self.default_hparams(), "model")
 
     def inputs_for(self, dofs, actuators=()) -> list[str]:
         """The window's input columns for a dataset of ``dofs`` whose training tests vary the
@@ -76,7 +83,7 @@ def check_hparams(hp: dict, where: str) -> dict:
     return out
 
 
-@dataclass(frozen=True)
+@settings
 class SimulationTraining:
     """Training for simulation (beyond the paper): after the one-step epochs, multiple shooting on
     short rollouts from data-initialised windows, the horizon growing from ``horizon_start`` to
@@ -86,13 +93,13 @@ class SimulationTraining:
     simulator itself; none: one-step training only (the paper's)."""
 
     mode: Literal["none", "dof", "ensemble"]
-    epochs: int
-    horizon: int
-    horizon_start: int
-    stride: int
-    batch_size: int
-    lr_factor: float
-    patience: int
+    epochs: Int
+    horizon: Int
+    horizon_start: Int
+    stride: Int
+    batch_size: Int
+    lr_factor: Float
+    patience: Int
 
     def check(self) -> None:
         if self.mode == "none":
@@ -113,7 +120,7 @@ class SimulationTraining:
         return int(round(self.horizon_start + f * (self.horizon - self.horizon_start)))
 
 
-@dataclass(frozen=True)
+@settings
 class Selection:
     """Which epoch's weights each model keeps (``train.select``). ``one_step``: the lowest one-step
     early-stopping loss (the paper's early stopping); ``rollout``: the lowest error of
@@ -122,42 +129,37 @@ class Selection:
     training loss is the one-step loss either way."""
 
     kind: Literal["one_step", "rollout"]
-    horizon: int
-    stride: int
-
-    def check(self) -> None:  # kind: checked against the Literal when the config is read
-        if self.horizon < 1 or self.stride < 1:
-            raise SettingsValueError(f"train.select: horizon and stride must be >= 1, got "
-                                     f"horizon={self.horizon}, stride={self.stride}")
+    horizon: Count
+    stride: Count
 
 
-@dataclass(frozen=True)
+@settings
 class SVRSettings:
-    max_samples: int
-    C: float
-    epsilon: float
+    max_samples: Count
+    C: PositiveFloat
+    epsilon: NonNegativeFloat
 
 
-@dataclass(frozen=True)
+@settings
 class RFSettings:
-    n_estimators: int
-    max_depth: int | None
-    min_samples_leaf: int
-    max_samples: float | None
+    n_estimators: Count
+    max_depth: Count | None
+    min_samples_leaf: Count
+    max_samples: Float | None
 
 
-@dataclass(frozen=True)
+@settings
 class RidgeSettings:
-    alpha: float
+    alpha: NonNegativeFloat
 
 
-@dataclass(frozen=True)
+@settings
 class RegistrySettings:
     register: bool
     alias: str
 
 
-@dataclass(frozen=True)
+@settings
 class HybridSettings:
     """``train.hybrid``: the grey box (``auvid.models.hybrid``): the backbone's terms where the
     vessel has none, and how the residual networks are trained.
@@ -179,44 +181,34 @@ class HybridSettings:
     """
 
     backbone: ManeuveringSettings
-    epochs: int
-    horizons: tuple[int, ...]
-    simulation_epochs: int
-    stride: int
-    batch_size: int
-    lr_factor: float
-    residual_bound: float
-
-    def check(self) -> None:
-        if self.epochs < 1 or self.simulation_epochs < 1 or self.stride < 1 or self.batch_size < 1:
-            raise SettingsValueError("train.hybrid: epochs, simulation_epochs, stride and "
-                                     "batch_size must be >= 1")
-        if not self.horizons or any(h < 0 for h in self.horizons):
-            raise SettingsValueError(f"train.hybrid.horizons={list(self.horizons)}: list steps "
-                                     ">= 0 (0: one-step training only)")
-        if not self.lr_factor > 0 or not self.residual_bound > 0:
-            raise SettingsValueError("train.hybrid: lr_factor and residual_bound must be > 0")
+    epochs: Count
+    horizons: Annotated[tuple[NonNegativeInt, ...], Field(min_length=1)]  # 0: one-step only
+    simulation_epochs: Count
+    stride: Count
+    batch_size: Count
+    lr_factor: PositiveFloat
+    residual_bound: PositiveFloat
 
 
-@dataclass(frozen=True)
+@settings
 class TrainSettings:
     """``conf/train``: what is trained, on which samples, for how long, on how many seeds."""
 
     dofs: tuple[str, ...]
-    seeds: tuple[int, ...]
-    epochs: int
-    patience: int
-    window_stride: int
-    batch_size: int
-    early_stopping_fraction: float
-    envelope_margin: float
-    num_threads: int
+    seeds: Annotated[tuple[Int, ...], Field(min_length=1)]
+    epochs: Count
+    patience: Count
+    window_stride: Count
+    batch_size: Count
+    early_stopping_fraction: Annotated[Float, Field(gt=0, lt=0.9)]
+    envelope_margin: Float
+    num_threads: Count
     select: Selection
     simulation: SimulationTraining
     mirror: tuple[Literal["dtcn", "dbo-dtcn"], ...]  # methods also trained on mirror images
-    baselines: tuple[str, ...]
-    peers: tuple[str, ...]  # the field's methods beside the paper's: hybrid, sindy, subnet
-    history: int
+    baselines: tuple[Literal[BASELINES], ...]
+    peers: tuple[Literal[PEERS], ...]  # the field's methods beside the paper's
+    history: Count
     svr: SVRSettings
     rf: RFSettings
     arx: RidgeSettings
@@ -227,25 +219,5 @@ class TrainSettings:
     registry: RegistrySettings
 
     def check(self) -> None:
-        if not self.seeds:
-            raise SettingsValueError("train.seeds must list at least one seed")
         if len(set(self.seeds)) != len(self.seeds):
             raise SettingsValueError(f"train.seeds {list(self.seeds)} repeats a seed")
-        if self.epochs < 1 or self.patience < 1 or self.batch_size < 1 or self.window_stride < 1:
-            raise SettingsValueError("train.epochs, patience, batch_size and window_stride must be >= 1")
-        if not 0.0 < self.early_stopping_fraction < 0.9:
-            raise SettingsValueError(f"train.early_stopping_fraction={self.early_stopping_fraction} "
-                                     "must be in (0, 0.9)")
-        if self.num_threads < 1 or self.history < 1:
-            raise SettingsValueError("train.num_threads and train.history must be >= 1")
-        unknown = [b for b in self.baselines if b not in BASELINES]
-        if unknown:
-            raise SettingsValueError(f"train.baselines: unknown {unknown}; choose from {list(BASELINES)}")
-        unknown = [b for b in self.peers if b not in PEERS]
-        if unknown:
-            raise SettingsValueError(f"train.peers: unknown {unknown}; choose from {list(PEERS)}")
-        self.hybrid.check()
-
-
-BASELINES = ("persistence", "arx", "svr", "rf", "mechanistic")
-PEERS = ("hybrid", "sindy", "subnet")

@@ -6,9 +6,10 @@ value comes from conf/ (no defaults here), unknown and missing keys are errors n
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
+
+from auvid.settings import Float, Int, NonNegativeFloat, settings
 
 Planner = Literal["astar", "theta", "lazy_theta"]
 Heuristic = Literal["octile", "euclidean"]
@@ -17,22 +18,16 @@ Units = Literal["grid", "local", "lonlat"]
 Point = tuple[int, int, int] | tuple[float, float, float]
 
 
-@dataclass(frozen=True)
+@settings
 class Margins:
     """Safety margins in metres."""
 
-    min_depth: float  # below the surface (wave zone, keel of surface traffic)
-    clearance: float  # above the seabed and obstruction tops
-    inflation: float  # obstacle inflation: the vehicle's half-length plus a margin
-
-    def __post_init__(self):
-        for name in ("min_depth", "clearance", "inflation"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value < 0:
-                raise ValueError(f"margin {name} must be a finite number >= 0, got {value}")
+    min_depth: NonNegativeFloat  # below the surface (wave zone, keel of surface traffic)
+    clearance: NonNegativeFloat  # above the seabed and obstruction tops
+    inflation: NonNegativeFloat  # obstacle inflation: the vehicle's half-length plus a margin
 
 
-@dataclass(frozen=True)
+@settings
 class Heuristics:
     """The heuristic of each planner (``auvid.planning.search`` explains the choice)."""
 
@@ -50,16 +45,16 @@ class _ExampleRoute:
     goal: Point | None
 
 
-@dataclass(frozen=True)
+@settings
 class SyntheticSea(_ExampleRoute):
     """The seeded trench (``auvid.planning.sea.synthetic_trench``) and its example route."""
 
-    shape: tuple[int, int, int]
-    resolution: tuple[float, float, float]  # m (x, y, z)
-    shelf_depth: float
-    trench_depth: float
-    trench_width: float
-    pinnacles: int
+    shape: tuple[Int, Int, Int]
+    resolution: tuple[Float, Float, Float]  # m (x, y, z)
+    shelf_depth: Float
+    trench_depth: Float
+    trench_width: Float
+    pinnacles: Int
     island: bool
 
 
@@ -70,19 +65,19 @@ class _GeographicSea(_ExampleRoute):
     depth_max: float | None  # m; None = the deepest charted depth
 
 
-@dataclass(frozen=True)
+@settings
 class BathymetrySea(_GeographicSea):
     """A bathymetry grid (``auvid.planning.bathymetry.sea_model_from_grid``) and its example route."""
 
 
-@dataclass(frozen=True)
+@settings
 class EncSea(_GeographicSea):
     """An S-57 cell (``auvid.planning.enc.sea_model_from_enc``) and its example route."""
 
     tss: Literal["nogo", "allow"]  # traffic separation schemes: closed or open
 
 
-@dataclass(frozen=True)
+@settings
 class PlanSettings:
     """The ``plan`` section: sea model source, planners, route end points, margins, figures."""
 

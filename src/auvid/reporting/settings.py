@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Annotated
+
+from pydantic import Field
+
+from auvid.settings import Count, settings
 
 
-@dataclass(frozen=True)
+@settings
 class ReportSettings:
     """What the report shows and where it goes.
 
@@ -16,11 +20,5 @@ class ReportSettings:
     """
 
     out_dir: str
-    mlflow_ui: str | None
-    max_figures: int
-
-    def check(self) -> None:
-        if self.max_figures < 1:
-            raise ValueError(f"max_figures={self.max_figures} must be at least 1")
-        if self.mlflow_ui is not None and not self.mlflow_ui.startswith(("http://", "https://")):
-            raise ValueError(f"mlflow_ui={self.mlflow_ui!r} must be an http(s) URL or null")
+    mlflow_ui: Annotated[str, Field(pattern=r"^https?://")] | None
+    max_figures: Count

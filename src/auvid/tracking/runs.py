@@ -26,16 +26,16 @@ import contextlib
 import os
 import time
 from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from auvid.settings import settings
 from auvid.tracking.names import metric_values, param_values, redact
 
 DEFAULT_URI = "sqlite:///mlflow.db"
 
 
-@dataclass(frozen=True)
+@settings
 class TrackingSettings:
     """``conf/tracking/``: where MLflow writes (``$MLFLOW_TRACKING_URI`` wins over it)."""
 

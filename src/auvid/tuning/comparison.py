@@ -17,12 +17,16 @@ This module imports only numpy at module level, so ``BenchmarkSettings`` is chea
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
+from auvid.settings import Count, Int, settings
 from auvid.tuning.dbo import VARIANTS as DBO_OPTIONS
 from auvid.tuning.functions import BENCHMARKS, VARIANTS, make_objective
 
@@ -35,66 +39,49 @@ SWARM = ("woa", "ssa", "rime", "bwo")
 LIBRARY = ("cmaes", "random")
 ALL_OPTIMISERS = DBO_VARIANTS + NIAPY + SWARM + LIBRARY + OPTUNA_SAMPLERS
 REFERENCE = "dbo"  # what the Wilcoxon tests compare against
+FUNCTIONS = tuple(BENCHMARKS)
+Optimiser = Literal[ALL_OPTIMISERS]
+Budget = Annotated[int, Field(ge=8)]  # function evaluations
+Dims = Annotated[tuple[Annotated[int, Field(ge=2)], ...], Field(min_length=1)]
 
 
-@dataclass(frozen=True)
+@settings
 class Reduction:
     """What one optimiser runs instead of the full grid (unset: the full grid's value)."""
 
-    budget: int | None = None
-    functions: tuple[str, ...] | None = None
-    dims: tuple[int, ...] | None = None
-    variants: tuple[str, ...] | None = None
-    seeds: int | None = None
+    budget: Budget | None = None
+    functions: tuple[Literal[FUNCTIONS], ...] | None = None
+    dims: Dims | None = None
+    variants: tuple[Literal[VARIANTS], ...] | None = None
+    seeds: Count | None = None
 
     def describe(self) -> str:
         """The fields set, e.g. ``budget 150, seeds 3`` (the table's note column)."""
+        values = ((f.name, getattr(self, f.name)) for f in dataclasses.fields(self))
         return ", ".join(f"{k} {list(v) if isinstance(v, tuple) else v}"
-                         for k, v in self.__dict__.items() if v is not None)
+                         for k, v in values if v is not None)
 
 
-@dataclass(frozen=True)
+@settings
 class BenchmarkSettings:
     """The ``benchmark`` config group (conf/benchmark/*.yaml): the Figure 9 grid."""
 
     enabled: bool  # false: the stage writes placeholders and the report says it did not run
-    functions: tuple[str, ...]
-    dims: tuple[int, ...]
-    variants: tuple[str, ...]
-    seeds: int  # seeds seed0 .. seed0 + seeds - 1, the same for every optimiser
-    seed0: int
-    budget: int  # function evaluations per run
-    population: int  # swarm population (capped at budget / 4)
-    optimisers: tuple[str, ...]
-    reduced: dict[str, Reduction]
-    n_jobs: int
+    functions: tuple[Literal[FUNCTIONS], ...]
+    dims: Dims
+    variants: tuple[Literal[VARIANTS], ...]
+    seeds: Count  # seeds seed0 .. seed0 + seeds - 1, the same for every optimiser
+    seed0: Int
+    budget: Budget  # function evaluations per run
+    population: Annotated[Int, Field(ge=4)]  # swarm population (capped at budget / 4)
+    optimisers: tuple[Optimiser, ...]
+    reduced: dict[Optimiser, Reduction]  # (one for an optimiser not run has no effect)
+    n_jobs: Count
 
     def check(self) -> None:
-        for key, names, known in (("optimisers", self.optimisers, ALL_OPTIMISERS),
-                                  ("functions", self.functions, tuple(BENCHMARKS)),
-                                  ("variants", self.variants, VARIANTS)):
-            for name in names:
-                if name not in known:
-                    raise ValueError(f"{key}: unknown {key[:-1]} {name!r}; choose from {list(known)}")
         for opt, red in self.reduced.items():
-            if opt not in ALL_OPTIMISERS:  # (one that is not run has no effect)
-                raise ValueError(f"reduced.{opt}: unknown optimiser {opt!r}; choose from "
-                                 f"{list(ALL_OPTIMISERS)}")
             if opt in self.optimisers and red.budget is not None and red.budget > self.budget:
                 raise ValueError(f"reduced.{opt}.budget={red.budget} exceeds budget={self.budget}")
-            for name in red.functions or ():
-                if name not in BENCHMARKS:
-                    raise ValueError(f"reduced.{opt}.functions: unknown function {name!r}")
-            for name in red.variants or ():
-                if name not in VARIANTS:
-                    raise ValueError(f"reduced.{opt}.variants: unknown variant {name!r}")
-        budgets = [self.budget] + [r.budget for r in self.reduced.values() if r.budget is not None]
-        if min(budgets) < 8 or self.seeds < 1 or self.population < 4 or min(self.dims) < 2:
-            raise ValueError(f"need budget >= 8, seeds >= 1, population >= 4 and dims >= 2, got "
-                             f"budget(s) {budgets}, seeds {self.seeds}, population "
-                             f"{self.population}, dims {list(self.dims)}")
-        if self.n_jobs < 1:
-            raise ValueError(f"n_jobs must be >= 1, got {self.n_jobs}")
 
 
 def jobs(b: BenchmarkSettings) -> list[tuple]:

@@ -2,26 +2,30 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Literal
 
 from auvid.models.settings import HPARAMS, SettingsValueError
+from auvid.settings import Count, Float, Int, settings
 
 SAMPLERS = ("dbo", "dbo-centroid", "tpe", "cmaes", "random", "gp", "qmc")
 OBJECTIVES = ("one_step", "multi_step", "free_run")
 
 
-@dataclass(frozen=True)
+@settings
 class SpaceEntry:
     """One hyperparameter's range (the paper's box, Sec. 5.1)."""
 
-    low: float
-    high: float
+    low: Float
+    high: Float
     log: bool
     int: bool
 
+    def check(self) -> None:
+        if not self.low < self.high:
+            raise ValueError(f"low={self.low} must be below high={self.high}")
 
-@dataclass(frozen=True)
+
+@settings
 class ObjectiveSettings:
     """What a trial is scored by, on the early-stopping tails of the training tests.
 
@@ -34,65 +38,49 @@ class ObjectiveSettings:
     training tests, which the trials are then trained without (generalisation to an unseen
     manoeuvre), or, with no holdout, of each training test's early-stopping tail."""
 
-    kind: Literal["one_step", "multi_step", "free_run"]
-    horizon: int
-    stride: int
+    kind: Literal[OBJECTIVES]
+    horizon: Count
+    stride: Count
     holdout: tuple[str, ...]
 
     def check(self) -> None:
-        if self.horizon < 1 or self.stride < 1:
-            raise SettingsValueError("tune.objective.horizon and stride must be >= 1")
         if self.holdout and self.kind != "free_run":
             raise SettingsValueError(f"tune.objective.holdout {list(self.holdout)} needs "
                                      f"kind free_run, not {self.kind!r}")
 
 
-@dataclass(frozen=True)
+@settings
 class RungSettings:
     """One rung of the successive-halving schedule: a trial's training budget there, ``epochs``
     on every ``window_stride``-th fit and early-stopping window (None: the train stage's
     ``train.epochs`` / ``train.window_stride``, so a last rung of two Nones is the final
     training's budget)."""
 
-    epochs: int | None
-    window_stride: int | None
-
-    def check(self) -> None:
-        for key in ("epochs", "window_stride"):
-            value = getattr(self, key)
-            if value is not None and value < 1:
-                raise SettingsValueError(f"tune.rungs: {key}={value} must be >= 1 (or null)")
+    epochs: Count | None
+    window_stride: Count | None
 
 
-@dataclass(frozen=True)
+@settings
 class TuneSettings:
     dofs: tuple[str, ...]
-    samplers: tuple[str, ...]
-    sampler: str
+    samplers: tuple[Literal[SAMPLERS], ...]
+    sampler: Literal[SAMPLERS]
     only_dof: str | None
     only_sampler: str | None
-    n_trials: int
-    population: int
-    batch: int
-    epochs: int | None
-    window_stride: int
-    stack: int
+    n_trials: Count
+    population: Count
+    batch: Count
+    epochs: Count | None
+    window_stride: Count
+    stack: Count
     rungs: tuple[RungSettings, ...]
-    reduction: int
+    reduction: Int
     objective: ObjectiveSettings
     storage: str | None
-    heartbeat_s: float
+    heartbeat_s: Float
     space: dict[str, SpaceEntry]
 
     def check(self) -> None:
-        for s in (*self.samplers, self.sampler):
-            if s not in SAMPLERS:
-                raise SettingsValueError(f"tune.samplers / tune.sampler: unknown sampler {s!r}; "
-                                         f"choose from {list(SAMPLERS)}")
-        if self.n_trials < 1 or self.population < 1 or self.batch < 1 or self.stack < 1:
-            raise SettingsValueError("tune.n_trials, population, batch and stack must be >= 1")
-        if self.window_stride < 1 or (self.epochs is not None and self.epochs < 1):
-            raise SettingsValueError("tune.window_stride and tune.epochs must be >= 1")
         if self.rungs and self.reduction < 2:
             raise SettingsValueError(f"tune.reduction={self.reduction}: successive halving keeps "
                                      "1 in `reduction` trials per rung; it must be >= 2")
@@ -103,9 +91,6 @@ class TuneSettings:
         if sorted(self.space) != sorted(HPARAMS):
             raise SettingsValueError(f"tune.space must name exactly {list(HPARAMS)}, got "
                                      f"{sorted(self.space)}")
-        for name, e in self.space.items():
-            if not e.low < e.high:
-                raise SettingsValueError(f"tune.space.{name}: low={e.low} must be below high={e.high}")
 
     def schedule(self, train_epochs: int, train_stride: int) -> list[tuple[int, int]]:
         """(epochs, window_stride) per rung, lowest first: ``rungs`` with their Nones resolved

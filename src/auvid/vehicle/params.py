@@ -9,11 +9,11 @@ of the hydrodynamic force (``auvid.vehicle.model.TERMS``).
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from auvid.settings import settings
 from auvid.vehicle.vessel import Vessel
 
 
@@ -23,7 +23,7 @@ def skew(a) -> np.ndarray:
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
-@dataclass(frozen=True)
+@settings(key="vehicle")
 class VehicleParams(Vessel):
     """A ``Vessel`` of family ``fossen6dof`` with the simulator's physics; its fields are the
     vessel's. Built with :meth:`from_vessel`; construction (and :meth:`replace`) checks it."""

@@ -8,32 +8,31 @@ Import-light: numpy only (through ``auvid.vehicle.maneuvers``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
+from pydantic import Field
+
+from auvid.settings import Float, Int, NonNegativeFloat, PositiveFloat, settings
 from auvid.vehicle.maneuvers import KNOT, ManeuverSpec, time_scale
 
 
-@dataclass(frozen=True)
+@settings
 class FullScale:
-    length_m: float  # the paper's hull (Table 3, L_oa)
-    speed_kn: float  # the paper's full-scale speed (Sec. 5.1)
+    length_m: PositiveFloat  # the paper's hull (Table 3, L_oa)
+    speed_kn: PositiveFloat  # the paper's full-scale speed (Sec. 5.1)
 
 
-@dataclass(frozen=True)
+@settings
 class ManeuversSettings:
     """``conf/maneuvers/``: the tests (``tests`` + ``extra_tests``) and how their time scales."""
 
     full_scale: FullScale
     time_scaling: Literal["body_lengths", "froude", "absolute"]
-    sample_rate_hz: float
+    sample_rate_hz: PositiveFloat
     tests: tuple[dict[str, Any], ...]
     extra_tests: tuple[dict[str, Any], ...]
 
     def check(self) -> None:
-        if not self.sample_rate_hz > 0:
-            raise ValueError(f"maneuvers.sample_rate_hz must be positive, got {self.sample_rate_hz}")
-        if not self.full_scale.length_m > 0 or not self.full_scale.speed_kn > 0:
-            raise ValueError(f"maneuvers.full_scale must be positive, got {self.full_scale}")
         self.specs()
 
     def specs(self) -> list[ManeuverSpec]:
@@ -45,28 +44,28 @@ class ManeuversSettings:
         return specs
 
 
-@dataclass(frozen=True)
+@settings
 class NoiseSettings:
     """Sensor noise of the simulated measurements: white std + first-order Gauss-Markov drift."""
 
     enabled: bool
-    colored_tau_s: float
-    white_std: dict[str, float]
-    colored_std: dict[str, float]
+    colored_tau_s: Float
+    white_std: dict[str, Float]
+    colored_std: dict[str, Float]
 
 
-@dataclass(frozen=True)
+@settings
 class SimulateSettings:
     """``conf/simulate/``: integration, run lengths, noise and outputs of ``auvid simulate``."""
 
     enabled: bool  # false: the stage writes placeholders and the report says it did not run
-    max_step_s: float
-    approach_s: float
-    initial_depth_m: float
-    settle_s: float
-    min_reversals: int
-    min_heading_change_deg: float
-    max_duration_s: float
+    max_step_s: PositiveFloat
+    approach_s: NonNegativeFloat
+    initial_depth_m: Float
+    settle_s: Float
+    min_reversals: Annotated[Int, Field(ge=3)]  # the period needs 3 executes
+    min_heading_change_deg: Float
+    max_duration_s: PositiveFloat
     noise: NoiseSettings
     figures: bool
     csv_export: bool
@@ -90,15 +89,9 @@ class CampaignSettings:
     max_duration_s: float
     settle_s: float
 
-    def __post_init__(self) -> None:
-        if not self.sample_rate_hz > 0:
-            raise ValueError(f"maneuvers.sample_rate_hz must be positive, got {self.sample_rate_hz}")
-        if not 0 < self.max_step_s <= 1.0 / self.sample_rate_hz + 1e-12:
+    def __post_init__(self) -> None:  # the two sections' own ranges are checked on their fields
+        if not self.max_step_s <= 1.0 / self.sample_rate_hz + 1e-12:
             raise ValueError(f"simulate.max_step_s = {self.max_step_s} must be in (0, 1/sample_rate]")
-        if self.min_reversals < 3:
-            raise ValueError("simulate.min_reversals must be >= 3 (the period needs 3 executes)")
-        if self.approach_s < 0 or self.max_duration_s <= 0:
-            raise ValueError("simulate.approach_s must be >= 0 and max_duration_s > 0")
 
     @classmethod
     def of(cls, maneuvers: ManeuversSettings, simulate: SimulateSettings) -> CampaignSettings:

@@ -18,9 +18,11 @@ Light module: numpy-free, no torch/mlflow/optuna. Build with
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
+
+from pydantic import Field
+
+from auvid.settings import Count, Float, NonNegativeFloat, PositiveFloat, settings
 
 # keys only the Fossen 6-DOF description has / needs
 FOSSEN_KEYS = ("diameter_m", "r_b_m", "added_mass", "quadratic_drag", "speed_coupled", "fins",
@@ -30,7 +32,7 @@ MANEUVERING_DOFS = ("u", "v", "w", "p", "q", "r")  # a ship has u, v, (p,) r
 INERTIA = ("Ixx", "Iyy", "Izz")  # the moments of inertia a mass description gives
 
 
-@dataclass(frozen=True)
+@settings
 class ManeuveringSettings:
     """The surface ship's manoeuvring model (``auvid.models.maneuvering``).
 
@@ -41,29 +43,13 @@ class ManeuveringSettings:
     needs an absent variable is an error naming it.
     """
 
-    terms: dict[str, tuple[str, ...]]
-    ridge: float  # relative ridge penalty of the least squares (0: plain least squares)
-    derivative_halfwidth: int  # acceleration target: central difference over +-h samples
-    min_speed_mps: float  # U below this is refused (the prime system divides by U)
-
-    def check(self) -> None:
-        bad = [d for d in self.terms if d not in MANEUVERING_DOFS]
-        if bad:
-            raise ValueError(f"maneuvering.terms: {bad} are not manoeuvring DOFs "
-                             f"{list(MANEUVERING_DOFS)}")
-        empty = [d for d, t in self.terms.items() if not t]
-        if empty:
-            raise ValueError(f"maneuvering.terms.{empty[0]} lists no terms")
-        if self.ridge < 0:
-            raise ValueError(f"maneuvering.ridge = {self.ridge} must be >= 0")
-        if self.derivative_halfwidth < 1:
-            raise ValueError(f"maneuvering.derivative_halfwidth = {self.derivative_halfwidth} "
-                             "must be >= 1")
-        if not self.min_speed_mps > 0:
-            raise ValueError("maneuvering.min_speed_mps must be positive")
+    terms: dict[Literal[MANEUVERING_DOFS], Annotated[tuple[str, ...], Field(min_length=1)]]
+    ridge: NonNegativeFloat  # relative ridge penalty of the least squares (0: plain least squares)
+    derivative_halfwidth: Count  # acceleration target: central difference over +-h samples
+    min_speed_mps: PositiveFloat  # U below this is refused (the prime system divides by U)
 
 
-@dataclass(frozen=True)
+@settings(key="vehicle")
 class Vessel:
     """``conf/vehicle/<name>.yaml``. Keys of the other family are absent from a file (None here);
     ``check`` says which keys a family needs. Mass properties may be null (unknown) for the
@@ -71,31 +57,29 @@ class Vessel:
 
     name: str
     family: Literal["fossen6dof", "maneuvering"]
-    length_m: float
-    rho: float
-    gravity: float
-    mass_kg: float | None
-    inertia_kgm2: dict[str, float | None] | None
-    r_g_m: tuple[float, float, float] | None
-    cruise_speed_mps: float
+    length_m: PositiveFloat
+    rho: PositiveFloat
+    gravity: PositiveFloat
+    mass_kg: PositiveFloat | None
+    inertia_kgm2: dict[str, PositiveFloat | None] | None
+    r_g_m: tuple[Float, Float, Float] | None
+    cruise_speed_mps: PositiveFloat
     actuators: dict[str, Any]
     # fossen6dof
-    diameter_m: float | None = None
-    buoyancy_N: float | None = None
-    r_b_m: tuple[float, float, float] | None = None
-    added_mass: dict[str, float] | None = None
-    quadratic_drag: dict[str, float] | None = None
-    speed_coupled: dict[str, float] | None = None
-    fins: dict[str, float] | None = None
+    diameter_m: PositiveFloat | None = None
+    buoyancy_N: Float | None = None
+    r_b_m: tuple[Float, Float, Float] | None = None
+    added_mass: dict[str, Float] | None = None
+    quadratic_drag: dict[str, Float] | None = None
+    speed_coupled: dict[str, Float] | None = None
+    fins: dict[str, Float] | None = None
     propeller: dict[str, Any] | None = None
     # maneuvering
-    beam_m: float | None = None
-    draft_m: float | None = None
+    beam_m: Float | None = None
+    draft_m: Float | None = None
     maneuvering: ManeuveringSettings | None = None
 
     def check(self) -> None:
-        for key in ("length_m", "rho", "gravity", "cruise_speed_mps"):
-            _positive(key, getattr(self, key))
         if "max_deg" not in self.actuators or not 0 < float(self.actuators["max_deg"]) <= 60:
             raise ValueError("actuators.max_deg (the rudder limit, 0 < max <= 60 deg) is needed")
         own, other = ((FOSSEN_KEYS, MANEUVERING_KEYS) if self.family == "fossen6dof"
@@ -108,7 +92,6 @@ class Vessel:
         if lacking:
             raise ValueError(f"family {self.family} needs {', '.join(lacking)}")
         if self.family == "fossen6dof":
-            _positive("diameter_m", self.diameter_m)
             unknown = self.unknown_mass_properties()
             if unknown:
                 raise ValueError(
@@ -116,11 +99,6 @@ class Vessel:
                     "simulator and the least-squares Fossen baseline) needs mass_kg, "
                     "inertia_kgm2.Ixx/Iyy/Izz and r_g_m; give them, or describe the vessel with "
                     "family: maneuvering, whose model is fitted without mass properties")
-        inertia = self.inertia_kgm2 or {}
-        given = {"mass_kg": self.mass_kg} | {f"inertia_kgm2.{k}": inertia.get(k) for k in INERTIA}
-        for key, value in given.items():
-            if value is not None:
-                _positive(key, value)
 
     def unknown_mass_properties(self) -> list[str]:
         """The mass properties given as null (or missing from inertia_kgm2)."""
@@ -129,8 +107,3 @@ class Vessel:
         out += [f"inertia_kgm2.{k}" for k in INERTIA if inertia.get(k) is None]
         return out
 
-
-def _positive(key: str, value: float) -> None:
-    """Refuse a value that is not positive and finite, naming its key."""
-    if not (value > 0 and math.isfinite(value)):
-        raise ValueError(f"{key} = {value} must be positive and finite")
