@@ -1,18 +1,22 @@
 """Same commit, same result? Compare the result tables of two study runs.
 
-    python benchmarks/compare_runs.py RUN_A RUN_B [--rtol 0] [--atol 0]
+    python benchmarks/compare_runs.py RUN_A RUN_B [--rtol 0] [--atol 0] [--models]
 
 RUN_A and RUN_B are two study folders (e.g. two fresh clones after ``make study``). Every CSV under
 ``reports/tables`` of either is compared cell by cell: equal strings, and numbers equal within
 ``--rtol``/``--atol`` (default: bit for bit). Columns that measure wall-clock time (names with
 ``wall``, ``time_s``, ``duration``, ``planning_time``) are listed but not compared: they measure
-the machine, not the result. Prints one line per table and the differing cells; exit status 1
+the machine, not the result. With ``--models``, every file under ``models/`` is compared too:
+byte for byte, and a JSON file that differs is listed with the keys whose values differ (timing
+keys, as above, listed apart). Prints one line per table and the differing cells; exit status 1
 when a result differs.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import re
 import sys
 from pathlib import Path
@@ -42,10 +46,52 @@ def compare(a: Path, b: Path, rtol: float, atol: float) -> list[str]:
             # missing on both sides is equal (pandas' string dtype keeps NaN through astype)
             same = ((x.isna() & y.isna()) | (x.astype(str) == y.astype(str)).fillna(False)).to_numpy()
         for i in np.flatnonzero(~same)[:5]:
-            out.append(f"row {i} {col}: {x.iloc[i]!r} vs {y.iloc[i]!r}")
+            va, vb = (v.item() if isinstance(v, np.generic) else v for v in (x.iloc[i], y.iloc[i]))
+            out.append(f"row {i} {col}: {va!r} vs {vb!r}")
         if (~same).sum() > 5:
             out.append(f"... {int((~same).sum())} cells of {col} differ")
     return out
+
+
+def json_diffs(a, b, where: str = "") -> list[str]:
+    """Dotted keys whose values differ between two parsed JSON documents."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for k in sorted(set(a) | set(b), key=str):
+            out += (json_diffs(a[k], b[k], f"{where}.{k}".lstrip(".")) if k in a and k in b
+                    else [f"{where}.{k}".lstrip(".") + " (only in one)"])
+        return out
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [d for i, (x, y) in enumerate(zip(a, b, strict=True))
+                for d in json_diffs(x, y, f"{where}[{i}]")]
+    return [] if a == b else [where or "(root)"]
+
+
+def compare_models(a: Path, b: Path) -> int:
+    """Files under ``a`` and ``b`` (two ``models/`` folders) compared; the number that differ."""
+    def digest(p: Path) -> str:
+        return hashlib.sha256(p.read_bytes()).hexdigest()
+
+    files = sorted({p.relative_to(a) for p in a.rglob("*") if p.is_file()}
+                   | {p.relative_to(b) for p in b.rglob("*") if p.is_file()})
+    bad = timing_only = 0
+    for rel in files:
+        fa, fb = a / rel, b / rel
+        if not fa.is_file() or not fb.is_file():
+            print(f"models/{rel}: only in {'A' if fa.is_file() else 'B'}")
+            bad += 1
+        elif digest(fa) != digest(fb):
+            keys = (json_diffs(json.loads(fa.read_text()), json.loads(fb.read_text()))
+                    if rel.suffix == ".json" else [])
+            results = [k for k in keys if not TIMING.search(k.rsplit(".", 1)[-1])]
+            if keys and not results:
+                timing_only += 1
+                print(f"models/{rel}: timing keys differ only ({', '.join(keys[:5])})")
+                continue
+            print(f"models/{rel}: differs" + (f" ({', '.join(results[:8])})" if results else ""))
+            bad += 1
+    print(f"{len(files)} model files, {bad} differ, {timing_only} in timing keys only")
+    return bad
 
 
 def main() -> int:
@@ -54,6 +100,7 @@ def main() -> int:
     ap.add_argument("run_b")
     ap.add_argument("--rtol", type=float, default=0.0)
     ap.add_argument("--atol", type=float, default=0.0)
+    ap.add_argument("--models", action="store_true", help="also compare every file under models/")
     args = ap.parse_args()
     ta, tb = Path(args.run_a) / "reports/tables", Path(args.run_b) / "reports/tables"
     names = sorted({p.name for p in ta.glob("*.csv")} | {p.name for p in tb.glob("*.csv")})
@@ -73,6 +120,8 @@ def main() -> int:
             print(f"    {d}")
         bad += bool(diffs)
     print(f"{len(names)} tables, {bad} differ (rtol {args.rtol}, atol {args.atol})")
+    if args.models:
+        bad += compare_models(Path(args.run_a) / "models", Path(args.run_b) / "models")
     return 1 if bad else 0
 
 
