@@ -32,14 +32,14 @@ progress:
 
 # Where every stage reads and writes; relative to the repository root.
 paths:
-  raw: data/raw
-  truth: data/truth
+  raw: data/raw                # the dataset the later stages read (simulated noisy tests, or imported logs)
+  truth: data/truth            # clean reference of simulated data (truth-based scores only)
   denoised: data/denoised
   tuned: data/tuned            # the tuned hyperparameters (hyperparameters.json), from tune-collect
   models: models
-  route: data/route
+  route: data/route            # the planned route: waypoints.csv, route.json
   following: reports/following # the path-following time series, one Parquet table per run
-  studies: studies
+  studies: studies             # the Optuna storage
   report: reports              # study.md and study.html
   tables: reports/tables
   figures: reports/figures

@@ -26,7 +26,7 @@ los:
   lookahead_vertical_m: null # null: lookahead_m
   radius_m: 12.0             # R_LOS of the enclosure mode
   acceptance_radius_m: 5.0   # waypoint switching and goal test
-  kappa: 1.0                 # integral LOS gain
+  kappa: 1.0                 # integral LOS gain sigma, horizontal and vertical
   reset_integral_on_switch: true
   max_pitch_deg: 30.0        # desired pitch is clipped to +-this
 autopilot:

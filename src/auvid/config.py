@@ -28,15 +28,15 @@ CONFIG_NAME = "config"
 class PathSettings:
     """``paths`` (conf/config.yaml): where every stage reads and writes, relative to the repository."""
 
-    raw: str  # the dataset the later stages read (simulated noisy tests, or imported logs)
-    truth: str  # clean reference of simulated data (truth-based scores only)
+    raw: str
+    truth: str
     denoised: str
-    tuned: str  # tuned hyperparameters (hyperparameters.json)
+    tuned: str
     models: str
-    route: str  # planned route: waypoints.csv, route.json
-    following: str  # path-following time series
-    studies: str  # Optuna storage
-    report: str  # study.md, study.html
+    route: str
+    following: str
+    studies: str
+    report: str
     tables: str
     figures: str
     metrics: str

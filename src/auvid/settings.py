@@ -1,7 +1,8 @@
 """Typed settings: the small frozen classes that library code takes instead of the config.
 
-Each setting is declared once, on its settings class: its type, its constraint (``Field`` bounds,
-``Literal`` choices) and a one-line comment saying what it means. The classes are pydantic v2
+Each setting is declared once, on its settings class: its type and its constraint (``Field``
+bounds, ``Literal`` choices); its value, and the comment that says what it means, are in
+``conf/``, where a user sets it. The classes are pydantic v2
 dataclasses (:func:`settings`), so they keep the dataclass interface the code uses
 (``dataclasses.replace``, ``fields``, positional construction) and pydantic validates and converts
 every value when one is built, from the config or directly. A stage builds its settings from its
@@ -32,7 +33,6 @@ from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, Validation
 from pydantic.dataclasses import dataclass as _pydantic_dataclass
 
 T = TypeVar("T")
-
 
 
 def _not_bool(value: Any) -> Any:
@@ -75,6 +75,7 @@ def settings(cls: type | None = None, /, *, key: str | None = None):
         return c
 
     return wrap if cls is None else wrap(cls)
+
 
 # top-level config key -> "module:Class" of the settings that own that section. A key listed with
 # None is plain data read as a whole (study_name, seed).

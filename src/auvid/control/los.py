@@ -83,16 +83,17 @@ def track_errors(position, start, alpha, gamma) -> np.ndarray:
 
 @settings(key="follow.los")
 class LOSParams:
-    """Guidance parameters, ``follow.los`` of conf/follow/ (``integral``: the guidance variant)."""
+    """Guidance parameters of Eq. 28-31, ``follow.los`` (each key explained in
+    conf/follow/default.yaml); ``integral``: the guidance variant."""
 
-    mode: Literal["lookahead", "enclosure"]  # enclosure: circle of radius R_LOS, Eq. 28
-    lookahead_m: PositiveFloat  # Delta, horizontal
-    lookahead_vertical_m: PositiveFloat | None  # Delta_v; None: same as lookahead_m
-    radius_m: PositiveFloat  # R_LOS of the enclosure mode
+    mode: Literal["lookahead", "enclosure"]
+    lookahead_m: PositiveFloat
+    lookahead_vertical_m: PositiveFloat | None
+    radius_m: PositiveFloat
     acceptance_radius_m: PositiveFloat
-    kappa: NonNegativeFloat  # integral gain sigma of the ILOS law, horizontal and vertical
+    kappa: NonNegativeFloat
     reset_integral_on_switch: bool
-    max_pitch_deg: PositiveFloat  # desired pitch is clipped to +-this
+    max_pitch_deg: PositiveFloat
     integral: bool = False  # integral LOS (Borhaug et al. 2008); set per guidance variant
 
 

@@ -45,19 +45,19 @@ class CurrentSettings:
 
 @settings
 class AutopilotSettings:
-    heading: PIDGains  # delta1 per heading error
-    pitch: PIDGains  # delta2 per pitch error
+    heading: PIDGains
+    pitch: PIDGains
     anti_windup: Literal["clamp", "back-calculation", "none"]
-    tracking_time_s: Float | None  # back-calculation T_t; None: sqrt(T_i T_d)
-    signs: Literal["auto"] | tuple[Float, Float]  # auto: probed on the physics plant
-    max_deg: Float | None  # fin saturation; None: the vehicle's
-    rate_limit_deg_s: Float | None  # fin rate limit; None: the physics plant's
+    tracking_time_s: Float | None
+    signs: Literal["auto"] | tuple[Float, Float]
+    max_deg: Float | None
+    rate_limit_deg_s: Float | None
 
 
 @settings
 class InitialSettings:
-    velocity_ratio: tuple[Float, Float, Float] | None  # [u v w] / cruise speed; None: trimmed run
-    heading_deg: Float | None  # None: along the first leg
+    velocity_ratio: tuple[Float, Float, Float] | None
+    heading_deg: Float | None
 
 
 @settings
@@ -69,21 +69,21 @@ class FollowSettings:
     require_learned: bool
     learned_method: str
     compare_methods: tuple[str, ...]
-    seeds: tuple[Int, ...] | None  # the trained seeds to sail (None: every one)
+    seeds: tuple[Int, ...] | None
     guidance: GuidanceSettings
     currents: CurrentSettings
     los: LOSParams
     autopilot: AutopilotSettings
     initial: InitialSettings
     num_threads: Count
-    max_step_s: Float | None  # physics plant's RK4 step; None: simulate.max_step_s
-    propeller_rps: Float | None  # None: trimmed to the cruise speed
-    time_limit_s: Float | None  # None: time_limit_factor * length / cruise speed + 60 s
+    max_step_s: Float | None
+    propeller_rps: Float | None
+    time_limit_s: Float | None
     time_limit_factor: Float
     feasibility: Literal["flag", "error"]
-    turning_radius_m: Float | None  # None: measured on the physics plant
+    turning_radius_m: Float | None
     depth_limits_m: tuple[Float, Float]
-    glide_hold_s: Float | None  # None: no glide-angle check
+    glide_hold_s: Float | None
     save_every: Count
 
     def check(self) -> None:

@@ -39,8 +39,8 @@ class ConsistencySettings:
     max_ratio: Annotated[Float, Field(gt=1)]
     # track length vs integrated speed (currents make them differ)
     max_speed_ratio: Annotated[Float, Field(gt=1)]
-    min_course_change_deg: PositiveFloat  # the track must turn this much before heading is judged
-    min_angle_change_deg: PositiveFloat  # an angle or its rates' integral must span this much
+    min_course_change_deg: PositiveFloat
+    min_angle_change_deg: PositiveFloat
 
 
 @settings

@@ -20,9 +20,9 @@ from auvid.settings import Count, Float, settings
 class NoiseModelSettings:
     """The Gauss-Markov drift of the noise model (the white part is always from the data)."""
 
-    source: Literal["manifest", "config", "white"]  # manifest: the raw data's noise settings
-    colored_std: dict[str, Float]  # per channel (source=config)
-    colored_tau_s: Float | None  # drift correlation time (source=config)
+    source: Literal["manifest", "config", "white"]
+    colored_std: dict[str, Float]
+    colored_tau_s: Float | None
 
 
 @settings
@@ -36,16 +36,16 @@ class DenoiseSettings:
     channels: tuple[str, ...] | Literal["auto"]  # auto: the linear velocities of the manifest
     bases: tuple[str, ...]
     levels: Annotated[tuple[Count, ...], Field(min_length=1)]
-    mode: str  # PyWavelets boundary mode
+    mode: str
     threshold: Literal["hard", "soft", "improved"]
     alpha: Float
     gamma: Float
     lambda_rule: Literal["universal", "level_mad", "noise_model"]
     noise: NoiseModelSettings
     selection: Literal["sure", "gcv", "fixed"]
-    fixed: FixedChoice  # used with selection=fixed, and where the paper compares thresholds
+    fixed: FixedChoice
     risk: bool
-    split: str | None  # tests the sweep and the selection use (None: all)
+    split: str | None
     compare_thresholds: tuple[Literal["hard", "soft", "improved"], ...]
     paper_test: str | None
     figure_test: str | None

@@ -22,9 +22,9 @@ Point = tuple[int, int, int] | tuple[float, float, float]
 class Margins:
     """Safety margins in metres."""
 
-    min_depth: NonNegativeFloat  # below the surface (wave zone, keel of surface traffic)
-    clearance: NonNegativeFloat  # above the seabed and obstruction tops
-    inflation: NonNegativeFloat  # obstacle inflation: the vehicle's half-length plus a margin
+    min_depth: NonNegativeFloat
+    clearance: NonNegativeFloat
+    inflation: NonNegativeFloat
 
 
 @settings
@@ -50,7 +50,7 @@ class SyntheticSea(_ExampleRoute):
     """The seeded trench (``auvid.planning.sea.synthetic_trench``) and its example route."""
 
     shape: tuple[Int, Int, Int]
-    resolution: tuple[Float, Float, Float]  # m (x, y, z)
+    resolution: tuple[Float, Float, Float]
     shelf_depth: Float
     trench_depth: Float
     trench_width: Float
@@ -74,7 +74,7 @@ class BathymetrySea(_GeographicSea):
 class EncSea(_GeographicSea):
     """An S-57 cell (``auvid.planning.enc.sea_model_from_enc``) and its example route."""
 
-    tss: Literal["nogo", "allow"]  # traffic separation schemes: closed or open
+    tss: Literal["nogo", "allow"]
 
 
 @settings

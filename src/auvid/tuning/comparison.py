@@ -70,10 +70,10 @@ class BenchmarkSettings:
     functions: tuple[Literal[FUNCTIONS], ...]
     dims: Dims
     variants: tuple[Literal[VARIANTS], ...]
-    seeds: Count  # seeds seed0 .. seed0 + seeds - 1, the same for every optimiser
+    seeds: Count
     seed0: Int
     budget: Budget  # function evaluations per run
-    population: Annotated[Int, Field(ge=4)]  # swarm population (capped at budget / 4)
+    population: Annotated[Int, Field(ge=4)]
     optimisers: tuple[Optimiser, ...]
     reduced: dict[Optimiser, Reduction]  # (one for an optimiser not run has no effect)
     n_jobs: Count

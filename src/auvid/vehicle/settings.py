@@ -18,8 +18,8 @@ from auvid.vehicle.maneuvers import KNOT, ManeuverSpec, time_scale
 
 @settings
 class FullScale:
-    length_m: PositiveFloat  # the paper's hull (Table 3, L_oa)
-    speed_kn: PositiveFloat  # the paper's full-scale speed (Sec. 5.1)
+    length_m: PositiveFloat
+    speed_kn: PositiveFloat
 
 
 @settings
