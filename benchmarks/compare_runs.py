@@ -7,8 +7,9 @@ RUN_A and RUN_B are two study folders (e.g. two fresh clones after ``make study`
 ``--rtol``/``--atol`` (default: bit for bit). Columns that measure wall-clock time (names with
 ``wall``, ``time_s``, ``duration``, ``planning_time``) are listed but not compared: they measure
 the machine, not the result. With ``--models``, every file under ``models/`` is compared too:
-byte for byte, and a JSON file that differs is listed with the keys whose values differ (timing
-keys, as above, listed apart). Prints one line per table and the differing cells; exit status 1
+byte for byte, and a JSON or PyTorch (``.pt``) file that differs is listed with the keys whose
+values differ; timing keys (as above, and ``log``: a training library's progress text with its
+rates) are listed apart. Prints one line per table and the differing cells; exit status 1
 when a result differs.
 """
 
@@ -53,18 +54,42 @@ def compare(a: Path, b: Path, rtol: float, atol: float) -> list[str]:
     return out
 
 
+TIMING_KEY = re.compile(TIMING.pattern + r"|^log$")
+
+
 def json_diffs(a, b, where: str = "") -> list[str]:
-    """Dotted keys whose values differ between two parsed JSON documents."""
+    """Dotted keys whose values differ between two parsed JSON documents (or two ``torch.load``
+    results: tensors compared exactly, NaN equal to NaN)."""
+    if type(a).__name__ == "Tensor" and type(b).__name__ == "Tensor":
+        import torch
+
+        same = a.shape == b.shape and a.dtype == b.dtype and torch.equal(a.nan_to_num(), b.nan_to_num())
+        return [] if same and bool((a.isnan() == b.isnan()).all()) else [where or "(root)"]
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return []
     if isinstance(a, dict) and isinstance(b, dict):
         out = []
         for k in sorted(set(a) | set(b), key=str):
             out += (json_diffs(a[k], b[k], f"{where}.{k}".lstrip(".")) if k in a and k in b
                     else [f"{where}.{k}".lstrip(".") + " (only in one)"])
         return out
-    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple) and len(a) == len(b):
         return [d for i, (x, y) in enumerate(zip(a, b, strict=True))
                 for d in json_diffs(x, y, f"{where}[{i}]")]
     return [] if a == b else [where or "(root)"]
+
+
+def _torch_load(path: Path):
+    import torch
+
+    return torch.load(path, map_location="cpu", weights_only=False)
+
+
+LOADERS = {".json": lambda p: json.loads(p.read_text()), ".pt": _torch_load}
+
+
+def load(path: Path):
+    return LOADERS[path.suffix](path)
 
 
 def compare_models(a: Path, b: Path) -> int:
@@ -81,9 +106,11 @@ def compare_models(a: Path, b: Path) -> int:
             print(f"models/{rel}: only in {'A' if fa.is_file() else 'B'}")
             bad += 1
         elif digest(fa) != digest(fb):
-            keys = (json_diffs(json.loads(fa.read_text()), json.loads(fb.read_text()))
-                    if rel.suffix == ".json" else [])
-            results = [k for k in keys if not TIMING.search(k.rsplit(".", 1)[-1])]
+            try:
+                keys = json_diffs(*(load(f) for f in (fa, fb))) if rel.suffix in LOADERS else []
+            except Exception:  # not readable as its suffix says: the bytes differ, no more known
+                keys = []
+            results = [k for k in keys if not TIMING_KEY.search(k.rsplit(".", 1)[-1])]
             if keys and not results:
                 timing_only += 1
                 print(f"models/{rel}: timing keys differ only ({', '.join(keys[:5])})")

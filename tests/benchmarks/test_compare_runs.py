@@ -45,3 +45,18 @@ def test_a_changed_cell_or_model_file_fails(tmp_path):
     (c / "models/dtcn/s0/model.json").write_text(json.dumps({"lr": 0.02, "wall_s": 3.0}))
     out = compare(a, c)
     assert out.returncode == 1 and "models/dtcn/s0/model.json: differs (lr)" in out.stdout
+
+
+def test_torch_files_compare_by_tensor_and_key(tmp_path):
+    import torch
+
+    a, b = run(tmp_path, "a"), run(tmp_path, "b")
+    for root, wall in ((a, 1.0), (b, 2.0)):
+        torch.save({"state_dict": {"w": torch.ones(3)}, "info": {"wall_s": wall, "log": f"{wall} it/s"}},
+                   root / "models/dtcn/s0/net.pt")
+    out = compare(a, b)
+    assert out.returncode == 0 and "net.pt: timing keys differ only (info.log, info.wall_s)" in out.stdout
+    torch.save({"state_dict": {"w": torch.zeros(3)}, "info": {"wall_s": 2.0, "log": ""}},
+               b / "models/dtcn/s0/net.pt")
+    out = compare(a, b)
+    assert out.returncode == 1 and "net.pt: differs (state_dict.w)" in out.stdout
