@@ -86,8 +86,8 @@ def own_data_walkthrough(work: Path, env: dict) -> None:
     run(["dvc", "add", "data/imported"], work, env)
     config = work / "conf/config.yaml"
     text = config.read_text()
-    assert "  raw: data/raw\n" in text
-    config.write_text(text.replace("  raw: data/raw\n", "  raw: data/imported\n"))
+    assert re.search(r"^  raw: data/raw\b", text, re.M)
+    config.write_text(re.sub(r"^  raw: data/raw\b", "  raw: data/imported", text, count=1, flags=re.M))
     run(["auvid", "compose", "study=smoke"], work, env)
     # 4. dvc repro: denoise and everything downstream of it on the new data, nothing else
     ran = {s.split("@")[0] for s in stages_run(run(["dvc", "repro"], work, env, timeout=1500))}
