@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from auvid.control.los import LOSParams
-from auvid.control.pid import PIDGains
+from auvid.control.pid import ANTI_WINDUP, PIDGains
 from auvid.settings import Count, Float, Int, NonNegativeFloat, settings
 
 PLANTS = ("learned", "physics")
@@ -47,7 +47,7 @@ class CurrentSettings:
 class AutopilotSettings:
     heading: PIDGains
     pitch: PIDGains
-    anti_windup: Literal["clamp", "back-calculation", "none"]
+    anti_windup: Literal[ANTI_WINDUP]
     tracking_time_s: Float | None
     signs: Literal["auto"] | tuple[Float, Float]
     max_deg: Float | None

@@ -43,7 +43,7 @@ class ModelSettings:
     """Table 2 architecture, the sample layout and the untuned hyperparameters (``conf/model``)."""
 
     inputs: tuple[str, ...] | Literal["auto"]  # auto: from the manifest's DOFs (inputs_for)
-    target: Literal["increment", "next"]
+    target: Literal[TARGETS]
     target_smoothing: Count
     window: Count
     kernel_size: Count
@@ -92,7 +92,7 @@ class SimulationTraining:
     together (the attitude angles among the inputs integrated from them), i.e. the identified
     simulator itself; none: one-step training only (the paper's)."""
 
-    mode: Literal["none", "dof", "ensemble"]
+    mode: Literal[SIMULATION_MODES]
     epochs: Int
     horizon: Int
     horizon_start: Int

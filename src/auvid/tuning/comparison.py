@@ -41,8 +41,8 @@ ALL_OPTIMISERS = DBO_VARIANTS + NIAPY + SWARM + LIBRARY + OPTUNA_SAMPLERS
 REFERENCE = "dbo"  # what the Wilcoxon tests compare against
 FUNCTIONS = tuple(BENCHMARKS)
 Optimiser = Literal[ALL_OPTIMISERS]
-Budget = Annotated[int, Field(ge=8)]  # function evaluations
-Dims = Annotated[tuple[Annotated[int, Field(ge=2)], ...], Field(min_length=1)]
+Budget = Annotated[Int, Field(ge=8)]  # function evaluations
+Dims = Annotated[tuple[Annotated[Int, Field(ge=2)], ...], Field(min_length=1)]
 
 
 @settings
