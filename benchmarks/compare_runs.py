@@ -16,7 +16,6 @@ when a result differs.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import re
 import sys
@@ -60,11 +59,12 @@ TIMING_KEY = re.compile(TIMING.pattern + r"|^log$")
 def json_diffs(a, b, where: str = "") -> list[str]:
     """Dotted keys whose values differ between two parsed JSON documents (or two ``torch.load``
     results: tensors compared exactly, NaN equal to NaN)."""
-    if type(a).__name__ == "Tensor" and type(b).__name__ == "Tensor":
-        import torch
-
-        same = a.shape == b.shape and a.dtype == b.dtype and torch.equal(a.nan_to_num(), b.nan_to_num())
-        return [] if same and bool((a.isnan() == b.isnan()).all()) else [where or "(root)"]
+    torch = sys.modules.get("torch")  # loaded only where a .pt file was read
+    if torch is not None and isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor):
+        same = a.shape == b.shape and a.dtype == b.dtype and (
+            torch.equal(a, b) or (a.is_floating_point() and bool(
+                torch.isclose(a, b, rtol=0, atol=0, equal_nan=True).all())))
+        return [] if same else [where or "(root)"]
     if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
         return []
     if isinstance(a, dict) and isinstance(b, dict):
@@ -94,9 +94,6 @@ def load(path: Path):
 
 def compare_models(a: Path, b: Path) -> int:
     """Files under ``a`` and ``b`` (two ``models/`` folders) compared; the number that differ."""
-    def digest(p: Path) -> str:
-        return hashlib.sha256(p.read_bytes()).hexdigest()
-
     files = sorted({p.relative_to(a) for p in a.rglob("*") if p.is_file()}
                    | {p.relative_to(b) for p in b.rglob("*") if p.is_file()})
     bad = timing_only = 0
@@ -105,7 +102,7 @@ def compare_models(a: Path, b: Path) -> int:
         if not fa.is_file() or not fb.is_file():
             print(f"models/{rel}: only in {'A' if fa.is_file() else 'B'}")
             bad += 1
-        elif digest(fa) != digest(fb):
+        elif fa.read_bytes() != fb.read_bytes():
             try:
                 keys = json_diffs(*(load(f) for f in (fa, fb))) if rel.suffix in LOADERS else []
             except Exception:  # not readable as its suffix says: the bytes differ, no more known
