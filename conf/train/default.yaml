@@ -74,6 +74,15 @@ hybrid:
     ridge: 1.0e-6
     derivative_halfwidth: 1  # forward difference: what the Euler step predicts
     min_speed_mps: 0.3
+  # The backbone's least-squares coefficients refined by simulation error (output error): least
+  # squares fits each acceleration to noisy differences, which biases the damping and coupling
+  # terms a free run integrates; these steps shift them to lower the error of truncated free runs
+  # of the backbone alone on the fit segments, each DOF's error relative to the least-squares
+  # backbone's, and keep the step with the lowest such error on the early-stopping tails.
+  refine:
+    iterations: 150         # full-batch Adam steps (0: least squares alone)
+    horizon: 100            # steps of each truncated free run (4 s)
+    lr: 0.01                # a coefficient's shift is in |its LS value| + 1 % of its DOF's largest
   epochs: 8                 # one-step epochs of the residual networks
   horizons: [0, 25, 100]    # truncation lengths swept (steps; 100 = 4 s, about a zigzag half-period)
   simulation_epochs: 2

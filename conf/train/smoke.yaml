@@ -15,6 +15,9 @@ rf:
   max_depth: 8
 peers: [hybrid, sindy, subnet]
 hybrid:
+  refine:
+    iterations: 10
+    horizon: 25
   epochs: 1
   horizons: [0, 10]
   simulation_epochs: 1

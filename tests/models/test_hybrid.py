@@ -1,7 +1,8 @@
 """The grey box (issue 30): a least-squares manoeuvring backbone plus DTCN residuals trained for
 simulation. The torch backbone of the rollouts equals the numpy one; the residual is gated to zero
 outside the training data and bounded; the fitted hybrid sails the held-out manoeuvres free; the
-backbone's six-DOF terms and the term filter for fewer DOFs."""
+backbone's six-DOF terms and the term filter for fewer DOFs; the refinement of the backbone by
+simulation error."""
 
 from __future__ import annotations
 
@@ -21,11 +22,14 @@ from auvid.models.hybrid import (
     HybridPredictor,
     TorchBackbone,
     backbone_next,
+    Tails,
     fit_hybrid,
     gate,
+    refine_backbone,
     residual_data,
 )
 from auvid.models.maneuvering import ManeuveringError, fit_maneuvering, usable_terms
+from auvid.models.settings import RefineSettings
 from auvid.models.training import FitSettings, prepare
 
 LENGTH, GRAVITY = 1.33, 9.81
@@ -226,3 +230,34 @@ def test_a_three_dof_ship_gets_a_hybrid_of_its_dofs_that_sails_the_validation_te
             j = STATE.index(d)
             y, y_hat = states[data.window:, j], sim[data.window:, j]
             assert np.sqrt(np.mean((y - y_hat) ** 2)) < np.sqrt(np.mean((y - y[0]) ** 2)), d
+
+
+def _tails_error(data, backbone) -> np.ndarray:
+    res, _ = residual_data(data, backbone)
+    return Tails(res, TorchBackbone(backbone, res.dofs, res.inputs, res.scaler)).per_dof()
+
+
+def test_no_refinement_steps_keep_the_least_squares_backbone(data, backbone):
+    out = refine_backbone(data, backbone, RefineSettings(0, 8, 0.01), 10)
+    assert out.backbone is backbone and out.step == 0
+    assert out.relative_error == {d: 1.0 for d in data.dofs}
+
+
+def test_the_refinement_repairs_a_biased_backbone_on_the_tails(data, backbone):
+    """Every coefficient half its least-squares value: the steps on the fit segments' free runs
+    lower the error of the held-out tails (reported as measured), and move the coefficients
+    back towards the least-squares ones (the noise-free tests' own)."""
+    biased = dataclasses.replace(backbone, coefficients={
+        d: 0.5 * c for d, c in backbone.coefficients.items()})
+    out = refine_backbone(data, biased, RefineSettings(40, 25, 0.003), 10)
+    assert out.step in (10, 20, 30, 40)
+    rel = np.array([out.relative_error[d] for d in data.dofs])
+    assert rel.mean() < 0.8, rel
+    measured = _tails_error(data, out.backbone) / _tails_error(data, biased)
+    np.testing.assert_allclose(measured, rel, rtol=1e-4)
+
+    def distance(model):
+        return sum(np.sum(np.abs(model.coefficients[d] - c) / (np.abs(c) + 1e-3 * np.abs(c).max()))
+                   for d, c in backbone.coefficients.items())
+
+    assert distance(out.backbone) < distance(biased)

@@ -9,13 +9,18 @@ Per modelled DOF, the one-step model is::
   own ``maneuvering`` terms for a surface ship, ``train.hybrid.backbone`` for a vehicle described
   by the Fossen 6-DOF family (the AUV), whose terms are a reduced generic model a user could write
   without knowing the simulator, not the simulator's structure (that is the ``mechanistic`` row).
+* the backbone's coefficients are then refined by simulation error (``refine_backbone``): least
+  squares fits each acceleration to differences of noisy records, which biases the damping and
+  coupling terms that a free run integrates (the equation-error bias of Ljung 1999, Sec. 7.3);
+  full-batch steps on truncated free runs of the backbone alone shift them towards the output
+  error's minimum, and the step with the lowest error on the early-stopping tails is kept.
 * ``r_theta`` is one DTCN per DOF (the paper's architecture, conf/model's hyperparameters) that
   learns what the backbone misses: first on the one-step residual of the increment, then trained
   for simulation by multiple shooting through backbone and networks together (truncated
   rollouts, as SUBNET, Beintema, Toth and Schoukens 2021), the truncation length swept over
   ``horizons`` and chosen by free runs of the training tests' held-out early-stopping tails; a
-  DOF's network is then kept only where it lowers that error (elsewhere the backbone alone
-  simulates the DOF).
+  DOF's network is then kept only where it lowers that error both for its own DOF and over all
+  DOFs (elsewhere the backbone alone simulates the DOF).
 * ``b`` bounds each residual at ``residual_bound`` x the largest residual of the fit samples, and
   the gate ``g`` shrinks it to zero outside the training data: 1 while every input of the
   window's last row lies in its training range, falling linearly to 0 at the envelope's edge
@@ -37,7 +42,7 @@ import numpy as np
 from auvid.data.schema import RUDDERS, STATE
 from auvid.models.features import Envelope, Scaler, target_of
 from auvid.models.maneuvering import ManeuveringModel
-from auvid.models.settings import HybridSettings
+from auvid.models.settings import HybridSettings, RefineSettings
 
 NAME = "hybrid"
 
@@ -153,6 +158,83 @@ def residual_data(data, backbone: ManeuveringModel):
 
 
 @dataclass
+class Refinement:
+    """The backbone after ``refine_backbone``: its tails' free-running error per DOF relative to
+    the least-squares coefficients' (1: unchanged), and the step kept (0: least squares)."""
+
+    backbone: ManeuveringModel
+    relative_error: dict[str, float]
+    step: int
+
+
+def refine_backbone(data, backbone: ManeuveringModel, settings: RefineSettings,
+                    stride: int) -> Refinement:
+    """Refine the least-squares ``backbone`` by simulation error on ``data`` (the plain
+    ``TrainingData``).
+
+    Each step of Adam (full batch: every fit segment, one segment every
+    ``max(stride, horizon / 2)`` samples) lowers the mean over DOFs of the squared error of
+    ``settings.horizon``-step free runs of the backbone alone (every DOF and attitude angle
+    simulated, only the actuators from the data), each DOF's error divided by the least-squares
+    coefficients' own. Each coefficient moves by a shift in units of its least-squares magnitude
+    (plus 1 % of its DOF's largest). Every 10 steps, the early-stopping tails are sailed whole;
+    the coefficients with the lowest mean relative tails error are kept, the least-squares ones
+    where no step lowers it.
+    """
+    import torch
+
+    from auvid.models.rollout import RolloutPlan
+
+    res = residual_data(data, backbone)[0]  # any target scale: the plan undoes it
+    torch_bb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler)
+    tails = Tails(res, torch_bb)
+    none = Refinement(backbone, {d: 1.0 for d in res.dofs}, 0)
+    if settings.iterations == 0:
+        return none
+    H = int(settings.horizon)
+    seg = torch.as_tensor(res.segments(H, max(int(stride), H // 2))[0])
+    plan = RolloutPlan.build("ensemble", list(res.dofs), res.inputs, res.dofs, res.scaler,
+                             res.target, res.dt, None, torch_bb)
+    target = plan.targets(seg, res.window, H)
+    c0 = {d: c.clone() for d, c in torch_bb.coefficients.items()}
+    unit = {d: c.abs() + 0.01 * c.abs().max() for d, c in c0.items()}
+    shift = {d: torch.zeros_like(c, requires_grad=True) for d, c in c0.items()}
+
+    def use(values):
+        torch_bb.coefficients.update({d: c0[d] + values[d] * unit[d] for d in c0})
+
+    def seg_error():
+        return ((plan.run(tails.no_residual, seg, res.window, H) - target) ** 2).mean(dim=(0, 2))
+
+    use(shift)
+    with torch.no_grad():
+        weight = 1.0 / seg_error().clamp_min(1e-12)
+    tails0 = np.maximum(tails.per_dof(), 1e-12)
+    best, kept, step = 1.0, None, 0
+    opt = torch.optim.Adam(list(shift.values()), lr=float(settings.lr))
+    for it in range(1, int(settings.iterations) + 1):
+        use(shift)
+        loss = (seg_error() * weight).mean()
+        if not torch.isfinite(loss):
+            break
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        if it % 10 == 0 or it == settings.iterations:
+            use(shift)
+            rel = tails.per_dof() / tails0
+            if float(rel.mean()) < best:
+                best, step = float(rel.mean()), it
+                kept = ({d: s.detach().clone() for d, s in shift.items()}, rel)
+    if kept is None:
+        return none
+    coefficients = {d: (c0[d] + kept[0][d] * unit[d]).double().numpy()
+                    for d in c0}
+    refined = dataclasses.replace(backbone, coefficients=coefficients)
+    return Refinement(refined, dict(zip(res.dofs, map(float, kept[1]), strict=True)), step)
+
+
+@dataclass
 class HybridFit:
     """One seed's hybrid: the predictor, the residual networks' ``FitResult`` per DOF, the
     truncation length kept and the tails' free-running error of each one tried."""
@@ -207,15 +289,17 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
     best, states, record = tried[horizon]
     for i, s in enumerate(states):
         stack.net.load_member_state(i, s)
-    # a DOF's residual is kept only where it lowers the tails' free-running error (greedy, in
-    # DOF order): elsewhere the backbone alone simulates that DOF
+    # a DOF's residual is kept only where it lowers the tails' free-running error both of its own
+    # DOF and of all DOFs together (greedy, in DOF order): elsewhere the backbone alone simulates
+    # that DOF
     active = np.ones(len(res.dofs), bool)
+    errors = tails.per_dof(stack.net, active)
     for j in range(len(res.dofs)):
         trial = active.copy()
         trial[j] = False
-        err = tails.error(stack.net, trial)
-        if err < best:
-            active, best = trial, err
+        without = tails.per_dof(stack.net, trial)
+        if without[j] <= errors[j] or without.mean() < errors.mean():
+            active, errors = trial, without
     stack.results = record
     results = stack.finish()
     residual = DTCNPredictor(NAME, [r.model for r in results], res.dofs, res.scaler, "next")
@@ -241,22 +325,37 @@ class Tails:
         self.seg = torch.as_tensor(np.nan_to_num(segs, nan=0.0))
         self.target = self.plan.targets(self.seg, self.window, self.H)
         self.valid = torch.as_tensor(np.arange(self.H)[None, :] < lengths[:, None])[:, None, :]
+        # the networks' scaled output of a zero residual (the backbone alone)
+        self.none = torch.as_tensor(-np.asarray(res.scaler.y_mean, float)
+                                    / np.asarray(res.scaler.y_std, float), dtype=torch.float32)
 
-    def error(self, net, active: np.ndarray | None = None) -> float:
+    def no_residual(self, x):
+        """(B, M) what the networks would output for windows ``x`` (B, M, W, F) to add no
+        residual."""
+        return self.none.expand(x.shape[0], -1)
+
+    def error(self, net=None, active: np.ndarray | None = None) -> float:
         """Mean squared free-running error (scaled inputs, every modelled DOF) of backbone +
         ``net`` over the tails, each simulated whole from its first window (inf where a run is
-        not finite); ``active`` (D,) bool: the DOFs whose network adds its residual (None: all)."""
+        not finite); ``active`` (D,) bool: the DOFs whose network adds its residual (None: all);
+        ``net`` None: the backbone alone."""
+        return float(self.per_dof(net, active).mean())
+
+    def per_dof(self, net=None, active: np.ndarray | None = None) -> np.ndarray:
+        """(D,) the mean squared free-running error of ``error`` per modelled DOF."""
         import torch
 
-        net = net.eval()
-        if active is not None:
-            mask = torch.as_tensor(np.asarray(active, np.float32))
-            run_net = lambda x: net(x) * mask  # noqa: E731
+        if net is None:
+            run_net = self.no_residual
+        elif active is not None:
+            net = net.eval()
+            mask = torch.as_tensor(np.asarray(active, bool))
+            run_net = lambda x: torch.where(mask, net(x), self.none)  # noqa: E731
         else:
-            run_net = net
+            run_net = net.eval()
         with torch.no_grad():
             pred = self.plan.run(run_net, self.seg, self.window, self.H)  # (T, D, H)
         if bool((~torch.isfinite(pred) & self.valid).any()):
-            return float("inf")
+            return np.full(pred.shape[1], np.inf)
         err = torch.where(self.valid, (pred - self.target) ** 2, torch.zeros_like(pred))
-        return float(err.sum() / (self.valid.sum() * err.shape[1]))
+        return (err.sum(dim=(0, 2)) / self.valid.sum()).double().numpy()

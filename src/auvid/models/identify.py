@@ -207,10 +207,10 @@ def _baselines(out: Identified, data: TrainingData, train: TrainSettings, stagin
 def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train: TrainSettings,
                 staging: Path, physics, monitor: Monitor, data_hash: str) -> None:
     """The grey box (``auvid.models.hybrid``) on every seed: one least-squares backbone (the
-    vessel's manoeuvring terms, or ``train.hybrid.backbone`` for a Fossen-family vessel), then
-    each seed's residual networks."""
+    vessel's manoeuvring terms, or ``train.hybrid.backbone`` for a Fossen-family vessel),
+    refined by simulation error, then each seed's residual networks."""
     from auvid.models import store
-    from auvid.models.hybrid import NAME, fit_hybrid
+    from auvid.models.hybrid import NAME, fit_hybrid, refine_backbone
     from auvid.models.maneuvering import fit_maneuvering, save_maneuvering, usable_terms
 
     if physics is None:
@@ -227,6 +227,8 @@ def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train
         terms = dataclasses.replace(terms, terms=kept)
     backbone = fit_maneuvering(list(data.tables.values()), data.dofs, terms, physics.length_m,
                                physics.gravity, data.dt, data.inputs)
+    refined = refine_backbone(data, backbone, train.hybrid.refine, train.hybrid.stride)
+    backbone = refined.backbone
     (staging / NAME).mkdir(parents=True, exist_ok=True)
     save_maneuvering(backbone, staging / NAME / "backbone.json")
     horizons, tails, bound, dropped = {}, {}, None, {}
@@ -245,6 +247,8 @@ def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train
                          "backbone": f"{NAME}/backbone.json",
                          "backbone_terms": "vehicle.maneuvering" if family == "maneuvering"
                          else "train.hybrid.backbone",
+                         "refine": {"step": refined.step,
+                                    "tails_relative_error": refined.relative_error},
                          "horizon": horizons, "tail_mse": tails, "backbone_only": dropped,
                          "residual_bound": [float(b) for b in bound]}
 

@@ -160,6 +160,23 @@ class RegistrySettings:
 
 
 @settings
+class RefineSettings:
+    """``train.hybrid.refine``: the backbone's least-squares coefficients refined by simulation
+    error (``auvid.models.hybrid.refine_backbone``).
+
+    Args:
+        iterations: full-batch Adam steps on the fit segments' truncated free runs; 0 keeps the
+            least-squares coefficients.
+        horizon: steps of each truncated free run.
+        lr: Adam's learning rate on each coefficient's relative shift.
+    """
+
+    iterations: NonNegativeInt
+    horizon: Count
+    lr: PositiveFloat
+
+
+@settings
 class HybridSettings:
     """``train.hybrid``: the grey box (``auvid.models.hybrid``): the backbone's terms where the
     vessel has none, and how the residual networks are trained.
@@ -168,6 +185,7 @@ class HybridSettings:
         backbone: manoeuvring-model settings (terms per DOF, ridge, derivative half-width,
             minimum speed; ``auvid.vehicle.vessel.ManeuveringSettings``) for a vessel of the
             ``fossen6dof`` family; a ``maneuvering`` vessel uses its own.
+        refine: how the backbone's coefficients are refined by simulation error.
         epochs: one-step epochs of the residual networks.
         horizons: truncation lengths (steps) of the simulation training swept; 0 is the one-step
             training alone. The one with the lowest free-running error on the early-stopping
@@ -181,6 +199,7 @@ class HybridSettings:
     """
 
     backbone: ManeuveringSettings
+    refine: RefineSettings
     epochs: Count
     horizons: Annotated[tuple[NonNegativeInt, ...], Field(min_length=1)]  # 0: one-step only
     simulation_epochs: Count
