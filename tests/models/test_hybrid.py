@@ -20,9 +20,9 @@ from auvid.models.ensemble import EnsemblePlant
 from auvid.models.features import Envelope
 from auvid.models.hybrid import (
     HybridPredictor,
+    Tails,
     TorchBackbone,
     backbone_next,
-    Tails,
     fit_hybrid,
     gate,
     refine_backbone,
