@@ -507,6 +507,10 @@ train:
       ridge: 1.0e-06
       derivative_halfwidth: 1
       min_speed_mps: 0.3
+    refine:
+      iterations: 150
+      horizon: 100
+      lr: 0.01
     epochs: 8
     horizons:
     - 0
