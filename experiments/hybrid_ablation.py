@@ -1,7 +1,8 @@
 """What does each residual network add to the grey box's free run? Every seed's trained
 ``hybrid`` sails the validation tests again with its residuals switched per DOF: none (the
-least-squares backbone alone), the ones its fit kept (the model of Table 6), every one, and each
-DOF's alone. Prints the median free-running RMSE and R2 over seeds per (test, DOF) that moves,
+refined backbone alone), the ones its fit kept (the model of Table 6), every one, and each DOF's
+alone; beside them the least-squares backbone before its refinement (``ls``, fitted again from
+the study's params.yaml as the train stage fits it). Prints the median free-running RMSE and R2 over seeds per (test, DOF) that moves,
 the RMSE beside the study's DBO-DTCN and mechanistic rows of
 ``reports/tables/table6_accuracy.csv``, against the truth where the study has it (else the
 denoised record).
@@ -57,11 +58,12 @@ def main() -> None:
         masks |= {f"+{d}": np.eye(D, dtype=bool)[j] for j, d in enumerate(fitted.dofs)}
         for name, mask in masks.items():
             predictors[(name, seed)] = (dataclasses.replace(fitted, active=mask), envelope)
+    predictors[("ls", None)] = (least_squares(args.study, meta), envelope)
     preds = accuracy.predict_all(predictors, meta, tables, ["free-running"])
     acc = accuracy.accuracy_table(preds, ref, meta["dofs"], meta["window"], reference)
     acc = acc[(acc["mode"] == "free-running") & acc.moves]
     med = acc.groupby(["method", "test", "dof"]).rmse.median().unstack(0)
-    order = ["backbone", "kept", "every"] + [f"+{d}" for d in fitted.dofs]
+    order = ["ls", "backbone", "kept", "every"] + [f"+{d}" for d in fitted.dofs]
     med = med[order]
     t6 = args.study / "reports" / "tables" / "table6_accuracy.csv"
     if t6.is_file() and args.compare:
@@ -77,6 +79,30 @@ def main() -> None:
     r2 = acc.groupby(["method", "test", "dof"]).r2.median().unstack(0)[order]
     print("\nMedian free-running R2 over seeds\n")
     print("\n".join(markdown_table(r2.reset_index(), digits=3)))
+
+
+def least_squares(study: Path, meta: dict):
+    """The hybrid's least-squares backbone before its refinement, fitted as the train stage fits
+    it from the study's params.yaml and training data."""
+    import os
+
+    from auvid.config import load_params
+    from auvid.models.identify import least_squares_backbone
+    from auvid.models.settings import ModelSettings, TrainSettings
+    from auvid.models.training import prepare
+    from auvid.settings import from_section
+    from auvid.stages.train import _physics
+
+    cfg = load_params(study / "params.yaml")
+    cwd = os.getcwd()
+    os.chdir(study)  # the params' paths are the study's
+    try:
+        model = from_section(ModelSettings, cfg.model, "model")
+        train = from_section(TrainSettings, cfg.train, "train")
+        data = prepare(Path(meta["source"]), model, train)
+        return least_squares_backbone(data, train, _physics(cfg))
+    finally:
+        os.chdir(cwd)
 
 
 if __name__ == "__main__":

@@ -204,6 +204,25 @@ def _baselines(out: Identified, data: TrainingData, train: TrainSettings, stagin
         monitor.baseline_done("persistence", None)
 
 
+def least_squares_backbone(data: TrainingData, train: TrainSettings, physics):
+    """The hybrid's backbone before its refinement: the manoeuvring model fitted by least squares
+    to the training tests of ``data``, on the vessel's own terms (``physics`` a ``maneuvering``
+    ``Vessel``) or on ``train.hybrid.backbone``'s (a Fossen-family vessel's parameters), less the
+    terms of DOFs the data lack (with a warning)."""
+    from auvid.models.maneuvering import fit_maneuvering, usable_terms
+
+    family = getattr(physics, "family", "fossen6dof")
+    terms = physics.maneuvering if family == "maneuvering" else train.hybrid.backbone
+    if family != "maneuvering":  # generic terms: those of DOFs the data lack go
+        kept, dropped = usable_terms(terms.terms, data.dofs)
+        if dropped:
+            warnings.warn(f"hybrid backbone: train.hybrid.backbone terms {dropped} need DOFs the "
+                          f"data lack (DOFs {list(data.dofs)}): left out", stacklevel=3)
+        terms = dataclasses.replace(terms, terms=kept)
+    return fit_maneuvering(list(data.tables.values()), data.dofs, terms, physics.length_m,
+                           physics.gravity, data.dt, data.inputs)
+
+
 def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train: TrainSettings,
                 staging: Path, physics, monitor: Monitor, data_hash: str) -> None:
     """The grey box (``auvid.models.hybrid``) on every seed: one least-squares backbone (the
@@ -211,22 +230,14 @@ def _fit_hybrid(out: Identified, data: TrainingData, model: ModelSettings, train
     refined by simulation error, then each seed's residual networks."""
     from auvid.models import store
     from auvid.models.hybrid import NAME, fit_hybrid, refine_backbone
-    from auvid.models.maneuvering import fit_maneuvering, save_maneuvering, usable_terms
+    from auvid.models.maneuvering import save_maneuvering
 
     if physics is None:
         warnings.warn("hybrid skipped: no vehicle description (its backbone needs the length)",
                       stacklevel=2)
         return
     family = getattr(physics, "family", "fossen6dof")
-    terms = physics.maneuvering if family == "maneuvering" else train.hybrid.backbone
-    if family != "maneuvering":  # generic terms: those of DOFs the data lack go
-        kept, dropped = usable_terms(terms.terms, data.dofs)
-        if dropped:
-            warnings.warn(f"hybrid backbone: train.hybrid.backbone terms {dropped} need DOFs the "
-                          f"data lack (DOFs {list(data.dofs)}): left out", stacklevel=2)
-        terms = dataclasses.replace(terms, terms=kept)
-    backbone = fit_maneuvering(list(data.tables.values()), data.dofs, terms, physics.length_m,
-                               physics.gravity, data.dt, data.inputs)
+    backbone = least_squares_backbone(data, train, physics)
     refined = refine_backbone(data, backbone, train.hybrid.refine, train.hybrid.stride)
     backbone = refined.backbone
     (staging / NAME).mkdir(parents=True, exist_ok=True)
