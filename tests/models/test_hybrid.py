@@ -261,3 +261,23 @@ def test_the_refinement_repairs_a_biased_backbone_on_the_tails(data, backbone):
                    for d, c in backbone.coefficients.items())
 
     assert distance(out.backbone) < distance(biased)
+
+
+def test_a_residual_switched_off_on_the_tails_adds_nothing(data, backbone):
+    """The tails' runs with every DOF's network switched off are the backbone's alone: the
+    networks' output stands in for a zero residual in their scaled units, not for the fit
+    samples' mean residual (the scaled zero)."""
+    res, _ = residual_data(data, backbone)
+    assert np.any(np.abs(res.scaler.y_mean) > 0)  # a scaled zero is not a zero residual
+    tails = Tails(res, TorchBackbone(backbone, res.dofs, res.inputs, res.scaler))
+
+    class Busy(torch.nn.Module):  # any network: its output must not count where switched off
+        def forward(self, x):
+            return torch.ones(x.shape[0], x.shape[1])
+
+    D = len(res.dofs)
+    alone = tails.per_dof()
+    np.testing.assert_allclose(tails.per_dof(Busy(), np.zeros(D, bool)), alone, rtol=1e-6)
+    assert not np.allclose(tails.per_dof(Busy(), np.ones(D, bool)), alone, rtol=1e-3)
+    one = np.eye(D, dtype=bool)[0]  # only u's network on: the other DOFs feel it through u only
+    assert tails.per_dof(Busy(), one)[0] != alone[0]
