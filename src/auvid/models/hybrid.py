@@ -183,18 +183,15 @@ def refine_backbone(data, backbone: ManeuveringModel, settings: RefineSettings,
     """
     import torch
 
-    from auvid.models.rollout import RolloutPlan
-
+    none = Refinement(backbone, {d: 1.0 for d in data.dofs}, 0)
+    if settings.iterations == 0:
+        return none
     res = residual_data(data, backbone)[0]  # any target scale: the plan undoes it
     torch_bb = TorchBackbone(backbone, res.dofs, res.inputs, res.scaler)
     tails = Tails(res, torch_bb)
-    none = Refinement(backbone, {d: 1.0 for d in res.dofs}, 0)
-    if settings.iterations == 0:
-        return none
+    plan = tails.plan  # the backbone's whole-ensemble rollout, on fit segments here
     H = int(settings.horizon)
     seg = torch.as_tensor(res.segments(H, max(int(stride), H // 2))[0])
-    plan = RolloutPlan.build("ensemble", list(res.dofs), res.inputs, res.dofs, res.scaler,
-                             res.target, res.dt, None, torch_bb)
     target = plan.targets(seg, res.window, H)
     c0 = {d: c.clone() for d, c in torch_bb.coefficients.items()}
     unit = {d: c.abs() + 0.01 * c.abs().max() for d, c in c0.items()}
