@@ -90,6 +90,9 @@ hybrid:
   batch_size: 64
   lr_factor: 0.3
   residual_bound: 2.0       # |residual| <= 2 x the largest residual of the fit samples
+  # A DOF keeps its residual where the residual lowers, averaged over the training tests' tails
+  # (each test once, relative to the backbone alone), both its own DOF's free-running error and
+  # all DOFs' (auvid.models.hybrid.select_residuals); elsewhere the backbone alone simulates it.
 sindy:                      # src/auvid/models/peers.py SindySettings
   degree: 2                 # polynomial library of the DOFs, attitude angles and rudders
   threshold: 0.02           # STLSQ threshold on the RMS-scaled coefficients

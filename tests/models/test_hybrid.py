@@ -27,6 +27,7 @@ from auvid.models.hybrid import (
     gate,
     refine_backbone,
     residual_data,
+    select_residuals,
 )
 from auvid.models.maneuvering import ManeuveringError, fit_maneuvering, usable_terms
 from auvid.models.settings import RefineSettings
@@ -281,3 +282,44 @@ def test_a_residual_switched_off_on_the_tails_adds_nothing(data, backbone):
     assert not np.allclose(tails.per_dof(Busy(), np.ones(D, bool)), alone, rtol=1e-3)
     one = np.eye(D, dtype=bool)[0]  # only u's network on: the other DOFs feel it through u only
     assert tails.per_dof(Busy(), one)[0] != alone[0]
+
+
+def test_per_test_errors_pool_to_the_per_dof_error(data, backbone):
+    """Each training test's tail has its own row, and the rows pooled by samples are the
+    per-DOF error."""
+    res, _ = residual_data(data, backbone)
+    tails = Tails(res, TorchBackbone(backbone, res.dofs, res.inputs, res.scaler))
+    per_test = tails.per_test()
+    assert per_test.shape == (len(res.tables), len(res.dofs))
+    samples = tails.valid[:, 0, :].sum(dim=1).numpy()
+    np.testing.assert_allclose((per_test * samples[:, None]).sum(0) / samples.sum(),
+                               tails.per_dof(), rtol=1e-9)
+
+
+def _effects(table):
+    """A relative-error function from each residual's (T, D) factor on the errors (products)."""
+    table = np.asarray(table, float)
+
+    def relative_error(active):
+        return np.prod(np.where(np.asarray(active)[:, None, None], table, 1.0), axis=0)
+    return relative_error
+
+
+def test_a_residual_that_helps_only_the_long_test_is_not_kept():
+    """DOF 0's residual halves its error on one test but triples it on two others: on samples
+    pooled it might pay if that test is long, over tests it does not; DOF 1's helps every test."""
+    table = np.ones((2, 3, 2))
+    table[0, :, 0] = [0.5, 3.0, 3.0]
+    table[1, :, 1] = [0.6, 0.7, 0.8]
+    np.testing.assert_array_equal(select_residuals(_effects(table), 2), [False, True])
+
+
+def test_a_residual_that_lowers_its_own_error_goes_if_it_raises_the_others():
+    """DOF 0's residual lowers its own error but triples DOF 1's: the mean over tests and DOFs
+    rises, so it goes; DOF 1's makes a tail diverge and goes; DOF 2's helps and stays."""
+    table = np.ones((3, 2, 3))
+    table[0, :, 0] = [0.8, 0.8]
+    table[0, :, 1] = [3.0, 3.0]
+    table[1, 0, 1] = np.inf
+    table[2, :, 2] = [0.5, 0.5]
+    np.testing.assert_array_equal(select_residuals(_effects(table), 3), [False, False, True])

@@ -286,17 +286,8 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
     best, states, record = tried[horizon]
     for i, s in enumerate(states):
         stack.net.load_member_state(i, s)
-    # a DOF's residual is kept only where it lowers the tails' free-running error both of its own
-    # DOF and of all DOFs together (greedy, in DOF order): elsewhere the backbone alone simulates
-    # that DOF
-    active = np.ones(len(res.dofs), bool)
-    errors = tails.per_dof(stack.net, active)
-    for j in range(len(res.dofs)):
-        trial = active.copy()
-        trial[j] = False
-        without = tails.per_dof(stack.net, trial)
-        if without[j] <= errors[j] or without.mean() < errors.mean():
-            active, errors = trial, without
+    alone = tails.per_test()
+    active = select_residuals(lambda a: tails.per_test(stack.net, a) / alone, len(res.dofs))
     stack.results = record
     results = stack.finish()
     residual = DTCNPredictor(NAME, [r.model for r in results], res.dofs, res.scaler, "next")
@@ -304,6 +295,34 @@ def fit_hybrid(data, backbone: ManeuveringModel, model, fit_settings, settings: 
                                 settings.residual_bound * largest, list(res.dofs), active)
     return HybridFit(predictor, results, res, horizon, {h: v[0] for h, v in tried.items()},
                      time.perf_counter() - t0)
+
+
+def select_residuals(relative_error, n_dofs: int) -> np.ndarray:
+    """The DOFs whose residual the hybrid keeps, (D,) bool.
+
+    ``relative_error(active)`` gives the (T, D) free-running error on each training test's tail
+    with the residuals of ``active`` (D,) switched on, relative to the backbone alone's. Starting
+    from every residual on, each DOF in turn (greedy, in DOF order) is switched off where that
+    does not raise its own error averaged over the tests, or where it lowers the error averaged
+    over tests and DOFs; the DOFs still on are tried again after any drop. Each test counts once, whatever its length: a residual that helps the long
+    tests but makes a few others several times worse is not kept. Where a ratio is undefined (the
+    backbone alone and the hybrid both diverge on a tail) it counts as 1.
+    """
+    def score(active):
+        return np.nan_to_num(np.asarray(relative_error(active), float), nan=1.0, posinf=np.inf)
+
+    active = np.ones(n_dofs, bool)
+    current = score(active)
+    dropped = True
+    while dropped:  # again after a drop: a diverging residual hides what the others do
+        dropped = False
+        for j in np.flatnonzero(active):
+            trial = active.copy()
+            trial[j] = False
+            without = score(trial)
+            if without[:, j].mean() <= current[:, j].mean() or without.mean() < current.mean():
+                active, current, dropped = trial, without, True
+    return active
 
 
 class Tails:
@@ -339,7 +358,17 @@ class Tails:
         return float(self.per_dof(net, active).mean())
 
     def per_dof(self, net=None, active: np.ndarray | None = None) -> np.ndarray:
-        """(D,) the mean squared free-running error of ``error`` per modelled DOF."""
+        """(D,) the mean squared free-running error of ``error`` per modelled DOF (every tail's
+        samples pooled)."""
+        per_test, samples = self._errors(net, active)
+        return (per_test * samples[:, None]).sum(axis=0) / samples.sum()
+
+    def per_test(self, net=None, active: np.ndarray | None = None) -> np.ndarray:
+        """(T, D) the mean squared free-running error of ``error`` on each training test's tail
+        and modelled DOF."""
+        return self._errors(net, active)[0]
+
+    def _errors(self, net, active) -> tuple[np.ndarray, np.ndarray]:
         import torch
 
         if net is None:
@@ -352,7 +381,9 @@ class Tails:
             run_net = net.eval()
         with torch.no_grad():
             pred = self.plan.run(run_net, self.seg, self.window, self.H)  # (T, D, H)
-        if bool((~torch.isfinite(pred) & self.valid).any()):
-            return np.full(pred.shape[1], np.inf)
+        samples = self.valid[:, 0, :].sum(dim=1).double().numpy()
+        diverged = (~torch.isfinite(pred) & self.valid).any(dim=(1, 2)).numpy()
         err = torch.where(self.valid, (pred - self.target) ** 2, torch.zeros_like(pred))
-        return (err.sum(dim=(0, 2)) / self.valid.sum()).double().numpy()
+        per_test = err.sum(dim=2).double().numpy() / samples[:, None]
+        per_test[diverged] = np.inf  # a tail whose run is not finite
+        return per_test, samples
