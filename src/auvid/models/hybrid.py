@@ -304,9 +304,10 @@ def select_residuals(relative_error, n_dofs: int) -> np.ndarray:
     with the residuals of ``active`` (D,) switched on, relative to the backbone alone's. Starting
     from every residual on, each DOF in turn (greedy, in DOF order) is switched off where that
     does not raise its own error averaged over the tests, or where it lowers the error averaged
-    over tests and DOFs; the DOFs still on are tried again after any drop. Each test counts once, whatever its length: a residual that helps the long
-    tests but makes a few others several times worse is not kept. Where a ratio is undefined (the
-    backbone alone and the hybrid both diverge on a tail) it counts as 1.
+    over tests and DOFs; the DOFs still on are tried again after any drop. Each test counts
+    once, whatever its length: a residual that helps the long tests but makes a few others
+    several times worse is not kept. Where a ratio is undefined (the backbone alone and the
+    hybrid both diverge on a tail) it counts as 1.
     """
     def score(active):
         return np.nan_to_num(np.asarray(relative_error(active), float), nan=1.0, posinf=np.inf)
