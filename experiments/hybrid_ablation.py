@@ -2,10 +2,14 @@
 ``hybrid`` sails the validation tests again with its residuals switched per DOF: none (the
 refined backbone alone), the ones its fit kept (the model of Table 6), every one, and each DOF's
 alone; beside them the least-squares backbone before its refinement (``ls``, fitted again from
-the study's params.yaml as the train stage fits it). Prints the median free-running RMSE and R2 over seeds per (test, DOF) that moves,
-the RMSE beside the study's DBO-DTCN and mechanistic rows of
-``reports/tables/table6_accuracy.csv``, against the truth where the study has it (else the
-denoised record).
+the study's params.yaml as the train stage fits it). Prints the median free-running RMSE and R2
+over seeds per (test, DOF) that moves, the RMSE beside the study's DBO-DTCN and mechanistic rows
+of ``reports/tables/table6_accuracy.csv``, against the truth where the study has it (else the
+denoised record). Then what the fit's residual selection saw: on each training test's
+early-stopping tail, each DOF's free-running error with only its own residual on, relative to
+the backbone alone's (median over seeds), with its mean over the tests per seed
+(``auvid.models.hybrid.select_residuals`` keeps a residual only where that mean, with the other
+kept residuals on, is below 1).
 
     python experiments/hybrid_ablation.py --study DIR
 """
@@ -79,15 +83,43 @@ def main() -> None:
     r2 = acc.groupby(["method", "test", "dof"]).r2.median().unstack(0)[order]
     print("\nMedian free-running R2 over seeds\n")
     print("\n".join(markdown_table(r2.reset_index(), digits=3)))
+    data = training_data(args.study, meta)[0]
+    ratios = pd.concat([tails_ratios(data, load_predictor(models, "hybrid", seed)[0], seed)
+                        for seed in method_seeds(meta, "hybrid")])
+    per_test = ratios.groupby(["test", "dof"]).ratio.median().unstack("dof")[fitted.dofs]
+    print("\nTraining tests' tails: each DOF's error with its own residual alone, relative to "
+          "the backbone alone's (median over seeds)\n")
+    print("\n".join(markdown_table(per_test.reset_index(), digits=3)))
+    mean = ratios.groupby(["seed", "dof"]).ratio.mean().unstack("dof")[fitted.dofs]
+    print("\nThe same, averaged over the training tests, per seed\n")
+    print("\n".join(markdown_table(mean.reset_index(), digits=3)))
 
 
-def least_squares(study: Path, meta: dict):
-    """The hybrid's least-squares backbone before its refinement, fitted as the train stage fits
-    it from the study's params.yaml and training data."""
+def tails_ratios(data, fitted, seed):
+    """One row per (training test, DOF): the DOF's free-running error on the test's
+    early-stopping tail with only its own residual on, relative to the backbone alone's."""
+    import pandas as pd
+
+    from auvid.models.hybrid import Tails, TorchBackbone, residual_data
+
+    res = residual_data(data, fitted.backbone)[0]
+    res = dataclasses.replace(res, scaler=fitted.residual.scaler, _segments={})
+    tails = Tails(res, TorchBackbone(fitted.backbone, res.dofs, res.inputs, res.scaler))
+    alone = tails.per_test()
+    rows = []
+    for j, dof in enumerate(res.dofs):
+        own = tails.per_test(fitted.residual.stacked, np.eye(len(res.dofs), dtype=bool)[j])
+        rows += [{"seed": seed, "test": name, "dof": dof, "ratio": own[i, j] / alone[i, j]}
+                 for i, name in enumerate(res.tables)]
+    return pd.DataFrame(rows)
+
+
+def training_data(study: Path, meta: dict):
+    """The train stage's training data of the study (``prepare`` from its params.yaml), its
+    train settings and its vehicle's physics."""
     import os
 
     from auvid.config import load_params
-    from auvid.models.identify import least_squares_backbone
     from auvid.models.settings import ModelSettings, TrainSettings
     from auvid.models.training import prepare
     from auvid.settings import from_section
@@ -99,10 +131,17 @@ def least_squares(study: Path, meta: dict):
     try:
         model = from_section(ModelSettings, cfg.model, "model")
         train = from_section(TrainSettings, cfg.train, "train")
-        data = prepare(Path(meta["source"]), model, train)
-        return least_squares_backbone(data, train, _physics(cfg))
+        return prepare(Path(meta["source"]), model, train), train, _physics(cfg)
     finally:
         os.chdir(cwd)
+
+
+def least_squares(study: Path, meta: dict):
+    """The hybrid's least-squares backbone before its refinement, fitted as the train stage fits
+    it from the study's params.yaml and training data."""
+    from auvid.models.identify import least_squares_backbone
+
+    return least_squares_backbone(*training_data(study, meta))
 
 
 if __name__ == "__main__":
