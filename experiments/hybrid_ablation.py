@@ -7,9 +7,9 @@ over seeds per (test, DOF) that moves, the RMSE beside the study's DBO-DTCN and 
 of ``reports/tables/table6_accuracy.csv``, against the truth where the study has it (else the
 denoised record). Then what the fit's residual selection saw: on each training test's
 early-stopping tail, each DOF's free-running error with only its own residual on, relative to
-the backbone alone's (median over seeds), with its mean over the tests per seed
-(``auvid.models.hybrid.select_residuals`` keeps a residual only where that mean, with the other
-kept residuals on, is below 1).
+the backbone alone's (median over seeds), with its mean over the tests per seed (the fit's
+``auvid.models.hybrid.select_residuals`` averages the same ratios over the tests, but starts
+with every residual on, so the others' effect enters too).
 
     python experiments/hybrid_ablation.py --study DIR
 """

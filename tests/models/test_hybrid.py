@@ -291,7 +291,8 @@ def test_per_test_errors_pool_to_the_per_dof_error(data, backbone):
     tails = Tails(res, TorchBackbone(backbone, res.dofs, res.inputs, res.scaler))
     per_test = tails.per_test()
     assert per_test.shape == (len(res.tables), len(res.dofs))
-    samples = tails.valid[:, 0, :].sum(dim=1).numpy()
+    samples = tails.valid[:, 0, :].sum(dim=1).numpy()  # the rows each tail predicts
+    np.testing.assert_array_equal(tails.samples, samples)
     np.testing.assert_allclose((per_test * samples[:, None]).sum(0) / samples.sum(),
                                tails.per_dof(), rtol=1e-9)
 

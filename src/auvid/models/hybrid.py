@@ -342,6 +342,7 @@ class Tails:
         self.seg = torch.as_tensor(np.nan_to_num(segs, nan=0.0))
         self.target = self.plan.targets(self.seg, self.window, self.H)
         self.valid = torch.as_tensor(np.arange(self.H)[None, :] < lengths[:, None])[:, None, :]
+        self.samples = np.asarray(lengths, float)  # (T,) predicted rows of each tail
         # the networks' scaled output of a zero residual (the backbone alone)
         self.none = torch.as_tensor(-np.asarray(res.scaler.y_mean, float)
                                     / np.asarray(res.scaler.y_std, float), dtype=torch.float32)
@@ -361,15 +362,12 @@ class Tails:
     def per_dof(self, net=None, active: np.ndarray | None = None) -> np.ndarray:
         """(D,) the mean squared free-running error of ``error`` per modelled DOF (every tail's
         samples pooled)."""
-        per_test, samples = self._errors(net, active)
-        return (per_test * samples[:, None]).sum(axis=0) / samples.sum()
+        per_test = self.per_test(net, active)
+        return (per_test * self.samples[:, None]).sum(axis=0) / self.samples.sum()
 
     def per_test(self, net=None, active: np.ndarray | None = None) -> np.ndarray:
         """(T, D) the mean squared free-running error of ``error`` on each training test's tail
-        and modelled DOF."""
-        return self._errors(net, active)[0]
-
-    def _errors(self, net, active) -> tuple[np.ndarray, np.ndarray]:
+        and modelled DOF (inf on a tail whose run is not finite)."""
         import torch
 
         if net is None:
@@ -382,9 +380,8 @@ class Tails:
             run_net = net.eval()
         with torch.no_grad():
             pred = self.plan.run(run_net, self.seg, self.window, self.H)  # (T, D, H)
-        samples = self.valid[:, 0, :].sum(dim=1).double().numpy()
         diverged = (~torch.isfinite(pred) & self.valid).any(dim=(1, 2)).numpy()
         err = torch.where(self.valid, (pred - self.target) ** 2, torch.zeros_like(pred))
-        per_test = err.sum(dim=2).double().numpy() / samples[:, None]
-        per_test[diverged] = np.inf  # a tail whose run is not finite
-        return per_test, samples
+        per_test = err.sum(dim=2).double().numpy() / self.samples[:, None]
+        per_test[diverged] = np.inf
+        return per_test
