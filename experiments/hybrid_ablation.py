@@ -26,10 +26,8 @@ import numpy as np
 def main() -> None:
     import pandas as pd
 
-    from auvid.data.schema import read_dataset
     from auvid.evaluation import accuracy
-    from auvid.evaluation.run import validation_truth
-    from auvid.models.ensemble import load_predictor, method_seeds, read_manifest, scaling_of
+    from auvid.models.ensemble import load_predictor, method_seeds, scaling_of
     from auvid.reporting.document import markdown_table
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -40,14 +38,9 @@ def main() -> None:
                     help="Table 6 rows printed beside the variants")
     args = ap.parse_args()
     models = args.study / "models"
-    meta = read_manifest(models)
+    meta, source, tables, reference, ref = validation_data(args.study, args.truth)
     if "hybrid" not in meta["methods"]:
         raise SystemExit(f"{models}/manifest.json: no hybrid was trained (train.peers)")
-    source = Path(meta["source"])
-    source = source if source.is_absolute() else args.study / source
-    tables = read_dataset(source, split="validation")[1]
-    truth = validation_truth(args.truth or args.study / "data" / "truth", tables)
-    reference, ref = ("denoised", tables) if truth is None else ("truth", truth)
 
     import torch
 
@@ -69,14 +62,7 @@ def main() -> None:
     med = acc.groupby(["method", "test", "dof"]).rmse.median().unstack(0)
     order = ["ls", "backbone", "kept", "every"] + [f"+{d}" for d in fitted.dofs]
     med = med[order]
-    t6 = args.study / "reports" / "tables" / "table6_accuracy.csv"
-    if t6.is_file() and args.compare:
-        rows = pd.read_csv(t6)
-        rows = rows[(rows.reference == reference) & (rows["mode"] == "free-running")
-                    & rows.method.isin(args.compare)]
-        if len(rows):
-            med = med.join(rows.groupby(["test", "dof", "method"]).rmse.median()
-                           .unstack("method"))
+    med = with_table6(med, args.study, reference, args.compare)
     print(f"Median free-running RMSE over seeds {method_seeds(meta, 'hybrid')} against the "
           f"{reference}, validation tests of {source}; hybrid residuals per variant\n")
     print("\n".join(markdown_table(med.reset_index(), digits=3)))
@@ -114,9 +100,42 @@ def tails_ratios(data, fitted, seed):
     return pd.DataFrame(rows)
 
 
+def validation_data(study: Path, truth: Path | None = None):
+    """The study's manifest, its dataset folder, the validation tests' tables, and what they are
+    scored against: ("truth", the truth's tables) where ``truth`` (default STUDY/data/truth)
+    matches them, else ("denoised", the tables themselves)."""
+    from auvid.data.schema import read_dataset
+    from auvid.evaluation.run import validation_truth
+    from auvid.models.ensemble import read_manifest
+
+    meta = read_manifest(study / "models")
+    source = Path(meta["source"])
+    source = source if source.is_absolute() else study / source
+    tables = read_dataset(source, split="validation")[1]
+    found = validation_truth(truth or study / "data" / "truth", tables)
+    reference, ref = ("denoised", tables) if found is None else ("truth", found)
+    return meta, source, tables, reference, ref
+
+
+def with_table6(med, study: Path, reference: str, methods):
+    """``med`` (rows (test, DOF)) joined with the median free-running RMSE over seeds of the
+    study's Table 6 rows ``methods`` against ``reference`` (unchanged where there are none)."""
+    import pandas as pd
+
+    t6 = study / "reports" / "tables" / "table6_accuracy.csv"
+    if not t6.is_file() or not methods:
+        return med
+    rows = pd.read_csv(t6)
+    rows = rows[(rows.reference == reference) & (rows["mode"] == "free-running")
+                & rows.method.isin(methods)]
+    if not len(rows):
+        return med
+    return med.join(rows.groupby(["test", "dof", "method"]).rmse.median().unstack("method"))
+
+
 def training_data(study: Path, meta: dict):
     """The train stage's training data of the study (``prepare`` from its params.yaml), its
-    train settings and its vehicle's physics."""
+    train settings, its vehicle's physics and its model settings."""
     import os
 
     from auvid.config import load_params
@@ -131,7 +150,7 @@ def training_data(study: Path, meta: dict):
     try:
         model = from_section(ModelSettings, cfg.model, "model")
         train = from_section(TrainSettings, cfg.train, "train")
-        return prepare(Path(meta["source"]), model, train), train, _physics(cfg)
+        return prepare(Path(meta["source"]), model, train), train, _physics(cfg), model
     finally:
         os.chdir(cwd)
 
@@ -141,7 +160,7 @@ def least_squares(study: Path, meta: dict):
     it from the study's params.yaml and training data."""
     from auvid.models.identify import least_squares_backbone
 
-    return least_squares_backbone(*training_data(study, meta))
+    return least_squares_backbone(*training_data(study, meta)[:3])
 
 
 if __name__ == "__main__":

@@ -25,18 +25,12 @@ def main() -> None:
     import pandas as pd
     import torch
 
-    from auvid.config import load_params
-    from auvid.data.schema import read_dataset
     from auvid.evaluation import accuracy
-    from auvid.evaluation.run import validation_truth
-    from auvid.models.ensemble import read_manifest
     from auvid.models.hybrid import fit_hybrid, refine_backbone
     from auvid.models.identify import least_squares_backbone
-    from auvid.models.settings import ModelSettings
     from auvid.models.training import FitSettings
     from auvid.reporting.document import markdown_table
-    from auvid.settings import from_section
-    from hybrid_ablation import training_data
+    from hybrid_ablation import training_data, validation_data, with_table6
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=Path("."), help="a study folder (models/)")
@@ -46,22 +40,15 @@ def main() -> None:
     ap.add_argument("--truth", type=Path, default=None,
                     help="the truth dataset (default: STUDY/data/truth where it matches)")
     args = ap.parse_args()
-    models = args.study / "models"
-    meta = read_manifest(models)
-    source = Path(meta["source"])
-    source = source if source.is_absolute() else args.study / source
-    tables = read_dataset(source, split="validation")[1]
-    truth = validation_truth(args.truth or args.study / "data" / "truth", tables)
-    reference, ref = ("denoised", tables) if truth is None else ("truth", truth)
+    meta, source, tables, reference, ref = validation_data(args.study, args.truth)
 
     torch.set_num_threads(2)
-    data, train, physics = training_data(args.study, meta)
-    model = from_section(ModelSettings, load_params(args.study / "params.yaml").model, "model")
+    data, train, physics, model = training_data(args.study, meta)
     backbone = refine_backbone(data, least_squares_backbone(data, train, physics),
                                train.hybrid.refine, train.hybrid.stride).backbone
     predictors, fits = {}, []
     for h in args.horizons:
-        settings = dataclasses.replace(train.hybrid, horizons=[int(h)])
+        settings = dataclasses.replace(train.hybrid, horizons=[h])
         for seed in args.seeds:
             t0 = time.perf_counter()
             fitted = fit_hybrid(data, backbone, model, FitSettings.from_train(train, seed),
@@ -70,7 +57,7 @@ def main() -> None:
             fits.append({"horizon": h, "seconds": round(h * data.dt, 1), "seed": seed,
                          "kept": ",".join(d for d, a in zip(p.dofs, p.active, strict=True) if a)
                          or "none",
-                         "tails_mse": fitted.tail_scores[int(h)],
+                         "tails_mse": fitted.tail_scores[h],
                          "fit_s": round(time.perf_counter() - t0)})
             print(fits[-1], flush=True)
             predictors[(f"h{h} kept", seed)] = (p, data.envelope)
@@ -83,12 +70,7 @@ def main() -> None:
     acc = acc[(acc["mode"] == "free-running") & acc.moves]
     med = acc.groupby(["method", "test", "dof"]).rmse.median().unstack(0)
     med = med[[f"h{h} {v}" for h in args.horizons for v in ("kept", "every")]]
-    t6 = args.study / "reports" / "tables" / "table6_accuracy.csv"
-    if t6.is_file():
-        rows = pd.read_csv(t6)
-        rows = rows[(rows.reference == reference) & (rows["mode"] == "free-running")
-                    & rows.method.isin(["mechanistic", "hybrid"])]
-        med = med.join(rows.groupby(["test", "dof", "method"]).rmse.median().unstack("method"))
+    med = with_table6(med, args.study, reference, ["mechanistic", "hybrid"])
     print(f"\nMedian free-running RMSE over seeds {args.seeds} against the {reference}, "
           f"validation tests of {source}\n")
     print("\n".join(markdown_table(med.reset_index(), digits=4)))
